@@ -1,0 +1,13 @@
+"""Generalized Stokes laws for active colloids (Singh & Adhikari, J. Phys. Commun. 2, 025025 (2018)).
+
+Public objects: :class:`Unbounded` (the fluid geometry with all many-body operators),
+:class:`SlipModes` (irreducible slip tensors), and the modules :mod:`particles.harmonics`,
+:mod:`particles.quadrature`, :mod:`particles.greens`.
+"""
+
+from . import greens, harmonics, quadrature
+from .errors import ConfigurationError, OverlapError
+from .modes import ACTIVE_MODES, MODES, SlipModes
+
+__all__ = ["SlipModes", "MODES", "ACTIVE_MODES", "ConfigurationError", "OverlapError", "greens", "harmonics", "quadrature"]
+__version__ = "0.1.0"
