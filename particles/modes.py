@@ -171,7 +171,8 @@ class SlipModes:
             nodes ((Q, 3)), weights ((Q,)): e.g. from :func:`particles.quadrature.sphere_quadrature`.
         """
         parts = project_surface_field(values, nodes, weights)
-        return cls(**{"V" + m: parts[m] for m in MODES})
+        return cls.from_compact(**{"V" + m: (to_compact(parts[m], MODE_RANK[m]) if MODE_RANK[m] > 1 else parts[m])
+                                   for m in MODES})
 
     # ------------------------------------------------------------------ access
     def compact(self, mode: str) -> np.ndarray:

@@ -15,8 +15,8 @@ Exact exterior flows of a single free sphere (force-free, torque-free unless F, 
 * 2s (slip ``E.n``): ``u = (b^4/2) grad(phi) + (5/2) b^2 x phi``, ``phi = x.E.x/r^5``, ``p = 5 eta b^2 phi``;
 * 3t (slip ``Y2(n).V/15``): ``u = b^3 (3 x (x.V) - r^2 V)/(45 r^5)``, ``p = 0``;
 * 3a (slip ``-n x (A.n)/9``): ``u = -b^3 x x (A.x)/(9 r^5)``, ``p = 0``;
-* 3s (slip ``S:nn/6``): ``u = (5 b^5/48) grad(psi) + (35 b^2/24)[-(r^2/30) grad(psi) + (4/15) x psi]``,
-  ``psi = S:xxx/r^7``, ``p = (35/24) eta b^2 psi``;
+* 3s (slip ``S:nn/6``): ``u = (5 b^5/48) grad(psi) + (35 b^3/24)[-(r^2/30) grad(psi) + (4/15) x psi]``,
+  ``psi = S:xxx/r^7``, ``p = (35/24) eta b^3 psi``;
 * 4a (slip ``-n x (B:nn)/60``): ``u = -b^4 x x (B:xx)/(60 r^7)``, ``p = 0``.
 """
 
@@ -116,7 +116,7 @@ def flow_3s(x, S, b):
     x, r = _r(x)
     psi, grad, _ = _psi3(x, S)
     r2 = (r**2)[..., None]
-    return (5 * b**5 / 48) * grad + (35 * b**2 / 24) * (-(r2 / 30) * grad + (4.0 / 15.0) * x * psi[..., None])
+    return (5 * b**5 / 48) * grad + (35 * b**3 / 24) * (-(r2 / 30) * grad + (4.0 / 15.0) * x * psi[..., None])
 
 
 def flow_4a(x, B, b):
@@ -136,7 +136,7 @@ def pressure_2s(x, E, b, eta):
 
 def pressure_3s(x, S, b, eta):
     psi, _, _ = _psi3(x, S)
-    return (35.0 / 24.0) * eta * b**2 * psi
+    return (35.0 / 24.0) * eta * b**3 * psi
 
 
 # ------------------------------------------------------------------------------ mobilities (RPY)
@@ -214,7 +214,7 @@ def propulsion_t(mode: str, x, tensor, b):
         return flow_3a(x, tensor, b)
     if mode == "3s":
         _, grad, _ = _psi3(x, tensor)
-        return flow_3s(x, tensor, b) + (35 * b**4 / 144) * grad
+        return flow_3s(x, tensor, b) + (35 * b**5 / 144) * grad
     if mode == "4a":
         return flow_4a(x, tensor, b)
     raise ValueError(f"no propulsion for mode {mode!r}; valid: ['2s', '3t', '3a', '3s', '4a']")
@@ -233,7 +233,7 @@ def propulsion_r(mode: str, x, tensor, b):
         return -(b**3 / 18) * grad
     if mode == "3s":
         _, _, sxx = _psi3(x, tensor)
-        return -(35 * b**2 / 48) * np.cross(x, sxx) / rv**7
+        return -(35 * b**3 / 48) * np.cross(x, sxx) / rv**7
     if mode == "4a":
         psi, grad, _ = _psi3(x, tensor)
         return -(b**4 / 120) * grad
