@@ -145,13 +145,13 @@ def _rhat(x):
     return x / r[..., None], r
 
 
-def mu_tt(x, b, eta):
+def mu_tt(x, b, eta, regularize: bool = True):
     """``mu^TT_ij`` (..., 3, 3) at ``x = R_i - R_j``: Rotne-Prager-Yamakawa ``F^0_i F^0_j G``,
     and for overlapping spheres (r < 2b) the regularised form of Wajnryb et al., JFM 731, R3 (2013)."""
     n, r = _rhat(x)
     nn = n[..., :, None] * n[..., None, :]
     eye = np.eye(3)
-    far = r >= 2 * b
+    far = (r >= 2 * b) | (not regularize)
     rs = r[..., None, None]
     with np.errstate(divide="ignore", invalid="ignore"):
         a_far = (1 / rs + 2 * b**2 / (3 * rs**3)) / (8 * np.pi * eta)
@@ -170,25 +170,25 @@ def _cross_matrix(n):
          np.stack([-n[..., 1], n[..., 0], z], -1)], -2)
 
 
-def mu_rt(x, b, eta):
+def mu_rt(x, b, eta, regularize: bool = True):
     """``mu^RT_ij`` (..., 3, 3): ``Omega_i = F_j x x/(8 pi eta r^3)`` = ``(1/2) curl G``; overlap form for r < 2b."""
     n, r = _rhat(x)
-    far = r >= 2 * b
+    far = (r >= 2 * b) | (not regularize)
     with np.errstate(divide="ignore"):
         mag = np.where(far, 1 / (8 * np.pi * eta * r**2), (r / b - 3 * r**2 / (8 * b**2)) / (16 * np.pi * eta * b**2))
     return -mag[..., None, None] * _cross_matrix(n)
 
 
-def mu_tr(x, b, eta):
+def mu_tr(x, b, eta, regularize: bool = True):
     """``mu^TR_ij = (mu^RT_ji)^T`` (..., 3, 3): ``V_i = T_j x x/(8 pi eta r^3)``."""
-    return mu_rt(x, b, eta)
+    return mu_rt(x, b, eta, regularize)
 
 
-def mu_rr(x, b, eta):
+def mu_rr(x, b, eta, regularize: bool = True):
     """``mu^RR_ij`` (..., 3, 3): ``(3 nn - I)/(16 pi eta r^3)``; overlap form for r < 2b."""
     n, r = _rhat(x)
     nn = n[..., :, None] * n[..., None, :]
-    far = (r >= 2 * b)[..., None, None]
+    far = ((r >= 2 * b) | (not regularize))[..., None, None]
     rs = r[..., None, None]
     with np.errstate(divide="ignore"):
         a_far = -1 / (16 * np.pi * eta * rs**3)

@@ -1,0 +1,320 @@
+"""Active spheres in an unbounded fluid: the generalized Stokes laws at the superposition level.
+
+``Unbounded(radius=b, viscosity=eta)`` fixes the geometry; every method takes the configuration.
+Pair terms are the first Jacobi iteration of the paper's linear system: the exact flow of each
+isolated sphere (body force, body torque, slip modes) seen by every other sphere through the Faxen
+laws ``V = (1 + b^2 lap/6) u``, ``Omega = curl(u)/2`` (appendix `iterative-sol`; coefficients as
+derived in ``docs/conventions.md``, which lists where the printed appendix differs).
+
+Each term exists three ways: the numpy pair kernels of :mod:`particles.greens.unbounded`, the dense
+operators :meth:`Unbounded.mobility_matrix` / :meth:`Unbounded.propulsion_matrix`, and the compiled
+matrix-free actions used by :meth:`Unbounded.rigid_body_motion`, :meth:`Unbounded.flow`,
+:meth:`Unbounded.pressure`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _validate as _v
+from .greens import unbounded as _g
+from .harmonics import compact_basis
+from .modes import ACTIVE_MODES, MODE_RANK, SlipModes
+
+__all__ = ["Unbounded", "DISSIPATION_COEFFICIENT"]
+
+#: one-body dissipation of a free sphere, ``E_dot = pi eta b k |V^(l sigma)|^2`` (Frobenius norm of the
+#: full tensor); 2s and 3t derived in closed form, all checked by volume quadrature of 2 eta e:e
+DISSIPATION_COEFFICIENT = {"2s": 4.0, "3t": 16.0 / 675.0, "3a": 16.0 / 405.0, "3s": 19.0 / 270.0, "4a": 2.0 / 4725.0}
+
+_SYM2 = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+_SYM3 = ((0, 0, 0), (0, 0, 1), (0, 0, 2), (0, 1, 1), (0, 1, 2), (0, 2, 2), (1, 1, 1), (1, 1, 2), (1, 2, 2), (2, 2, 2))
+
+
+def _soa_sym(full: np.ndarray, rank: int) -> np.ndarray:
+    idx = _SYM2 if rank == 2 else _SYM3
+    return np.ascontiguousarray(np.stack([full[(slice(None),) + k] for k in idx]))
+
+
+class Unbounded:
+    """Spheres of radius ``b`` in an unbounded fluid of viscosity ``eta``.
+
+    Args:
+        radius: sphere radius b > 0 [length].
+        viscosity: fluid viscosity eta > 0 [force time / length^2].
+    """
+
+    def __init__(self, radius: float, viscosity: float):
+        self.radius = _v.positive_scalar(radius, "radius")
+        self.viscosity = _v.positive_scalar(viscosity, "viscosity")
+
+    def __repr__(self) -> str:
+        return f"Unbounded(radius={self.radius!r}, viscosity={self.viscosity!r})"
+
+    # --------------------------------------------------------------------------- one body
+    @property
+    def mu_t(self) -> float:
+        """One-body translational mobility ``1/(6 pi eta b)``."""
+        return 1.0 / (6 * np.pi * self.viscosity * self.radius)
+
+    @property
+    def mu_r(self) -> float:
+        """One-body rotational mobility ``1/(8 pi eta b^3)``."""
+        return 1.0 / (8 * np.pi * self.viscosity * self.radius**3)
+
+    def stresslet(self, modes: SlipModes, kind: str = "particle") -> np.ndarray:
+        """One-body stresslet (N, 3, 3) of free spheres, exact (only the 2s mode contributes).
+
+        ``kind="particle"``: Landau-Batchelor particle stress ``Int[f rho - eta(u n + n u)] dS =
+        -(20/3) pi eta b^2 V^(2s)`` (sets the far field); ``kind="traction"``: first traction moment
+        ``b F^(2s) = Int f rho dS = -4 pi eta b^2 V^(2s)``.
+        """
+        coef = {"particle": -20.0 / 3.0, "traction": -4.0}
+        if kind not in coef:
+            raise ValueError(f"kind must be one of {sorted(coef)}, got {kind!r}")
+        return coef[kind] * np.pi * self.viscosity * self.radius**2 * modes.full("2s")
+
+    # --------------------------------------------------------------------------- validation
+    def _config(self, positions, forces=None, torques=None, modes=None):
+        pos = _v.positions(positions)
+        n = pos.shape[0]
+        _v.no_coincident(pos)
+        f = None if forces is None else _v.per_particle(forces, "forces", n)
+        t = None if torques is None else _v.per_particle(torques, "torques", n)
+        if modes is not None:
+            if not isinstance(modes, SlipModes):
+                raise ValueError(f"modes must be a particles.SlipModes, got {type(modes).__name__}")
+            if modes.n != n:
+                raise ValueError(f"modes describe {modes.n} particles but positions hold {n}")
+        return pos, f, t, modes
+
+    def _kernel_args(self, n, f, t, modes):
+        z3 = np.zeros((3, 1))
+        flags = np.zeros(7, dtype=np.int64)
+        args = [z3, z3, np.zeros((6, 1)), z3, np.zeros((6, 1)), np.zeros((10, 1)), np.zeros((10, 1))]
+        if f is not None and np.any(f):
+            args[0], flags[0] = np.ascontiguousarray(f.T), 1
+        if t is not None and np.any(t):
+            args[1], flags[1] = np.ascontiguousarray(t.T), 1
+        if modes is not None:
+            for k, mode in enumerate(ACTIVE_MODES):
+                c = modes.compact(mode)
+                if not np.any(c):
+                    continue
+                flags[2 + k] = 1
+                r = MODE_RANK[mode]
+                args[2 + k] = np.ascontiguousarray(c.T) if r == 1 else _soa_sym(modes.full(mode), r)
+        return args, flags
+
+    # --------------------------------------------------------------------------- many body
+    def rigid_body_motion(self, positions, forces=None, torques=None, modes=None) -> tuple[np.ndarray, np.ndarray]:
+        """Velocities and angular velocities (eq. `RBM-velocity` without noise).
+
+        ``V_i = mu^TT_ij F_j + mu^TR_ij T_j + sum_{l sigma >= 2s} pi^(T, l sigma)_ij V_j^(l sigma) + V_i^A``,
+        ``Omega_i = mu^RT_ij F_j + mu^RR_ij T_j + sum pi^(R, l sigma)_ij V_j^(l sigma) + Omega_i^A``.
+
+        Args:
+            positions ((N, 3) ndarray): sphere centres [length], no two coincident.
+            forces ((N, 3) ndarray, optional): body forces F^P [force].
+            torques ((N, 3) ndarray, optional): body torques T^P [force length].
+            modes (SlipModes, optional): slip of the N spheres.
+
+        Returns:
+            V ((N, 3) ndarray) [length/time], Omega ((N, 3) ndarray) [1/time].
+        """
+        from ._unbounded_kernels import rigid_body_kernel
+
+        pos, f, t, modes = self._config(positions, forces, torques, modes)
+        n = pos.shape[0]
+        b, eta = self.radius, self.viscosity
+        vel = np.zeros((3, n))
+        omg = np.zeros((3, n))
+        args, flags = self._kernel_args(n, f, t, modes)
+        if n > 1 and np.any(flags):
+            rigid_body_kernel(np.ascontiguousarray(pos.T), *args, flags, b, eta, vel, omg)
+        V, W = vel.T.copy(), omg.T.copy()
+        if f is not None:
+            V += self.mu_t * f
+        if t is not None:
+            W += self.mu_r * t
+        if modes is not None:
+            V += modes.active_velocity()
+            W += modes.active_angular_velocity(b)
+        if (f is not None or t is not None) and n > 1:
+            self._overlap_correction(pos, f, t, V, W)
+        return V, W
+
+    def apply_mobility(self, positions, forces=None, torques=None) -> tuple[np.ndarray, np.ndarray]:
+        """``(V, Omega) = mu . (F, T)`` (matrix-free grand mobility, RPY with overlap form)."""
+        return self.rigid_body_motion(positions, forces=forces, torques=torques)
+
+    def apply_propulsion(self, positions, modes: SlipModes) -> tuple[np.ndarray, np.ndarray]:
+        """Active velocities: ``V^A_i + pi^(T) . V^(l sigma)`` and ``Omega^A_i + pi^(R) . V^(l sigma)``."""
+        return self.rigid_body_motion(positions, modes=modes)
+
+    def _overlap_correction(self, pos, f, t, V, W):
+        """Replace the far RPY form by the overlap form for pairs closer than 2b."""
+        from scipy.spatial import cKDTree
+
+        b, eta = self.radius, self.viscosity
+        pairs = cKDTree(pos).query_pairs(2 * b, output_type="ndarray")
+        if len(pairs) == 0:
+            return
+        i = np.concatenate([pairs[:, 0], pairs[:, 1]])
+        j = np.concatenate([pairs[:, 1], pairs[:, 0]])
+        x = pos[i] - pos[j]
+        near = np.linalg.norm(x, axis=1) < 2 * b
+        i, j, x = i[near], j[near], x[near]
+        if f is not None:
+            dtt = _g.mu_tt(x, b, eta) - _g.mu_tt(x, b, eta, regularize=False)
+            drt = _g.mu_rt(x, b, eta) - _g.mu_rt(x, b, eta, regularize=False)
+            np.add.at(V, i, np.einsum("pab,pb->pa", dtt, f[j]))
+            np.add.at(W, i, np.einsum("pab,pb->pa", drt, f[j]))
+        if t is not None:
+            dtr = _g.mu_tr(x, b, eta) - _g.mu_tr(x, b, eta, regularize=False)
+            drr = _g.mu_rr(x, b, eta) - _g.mu_rr(x, b, eta, regularize=False)
+            np.add.at(V, i, np.einsum("pab,pb->pa", dtr, t[j]))
+            np.add.at(W, i, np.einsum("pab,pb->pa", drr, t[j]))
+
+    def mobility_matrix(self, positions) -> np.ndarray:
+        """Grand mobility (6N, 6N) ``[[mu^TT, mu^TR], [mu^RT, mu^RR]]``; row ``3 i + alpha`` in a block.
+
+        Rotne-Prager-Yamakawa with the overlap form for r < 2b: symmetric positive definite for
+        every configuration without coincident centres.
+        """
+        pos, *_ = self._config(positions)
+        n = pos.shape[0]
+        b, eta = self.radius, self.viscosity
+        x = pos[:, None, :] - pos[None, :, :]
+        off = ~np.eye(n, dtype=bool)
+        blocks = {}
+        for name, fn, self_val in (("tt", _g.mu_tt, self.mu_t), ("tr", _g.mu_tr, 0.0), ("rt", _g.mu_rt, 0.0),
+                                   ("rr", _g.mu_rr, self.mu_r)):
+            blk = np.zeros((n, n, 3, 3))
+            blk[off] = fn(x[off], b, eta)
+            blk[np.arange(n), np.arange(n)] = self_val * np.eye(3)
+            blocks[name] = blk.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n)
+        return np.block([[blocks["tt"], blocks["tr"]], [blocks["rt"], blocks["rr"]]])
+
+    def propulsion_matrix(self, positions, mode: str) -> np.ndarray:
+        """Dense propulsion operator (6N, N k) of one mode (k = 2r+1 compact components).
+
+        Column ``j k + c`` is the response ``(V, Omega)`` (rows ``3 i + alpha`` and ``3N + 3 i + alpha``)
+        to compact component c of ``V_j^(l sigma)``; includes ``V^A``/``Omega^A`` for 1s and 2a.
+        """
+        if mode not in ("1s", "2a") + ACTIVE_MODES:
+            raise ValueError(f"unknown slip mode {mode!r}; valid: {['1s', '2a', *ACTIVE_MODES]}")
+        pos, *_ = self._config(positions)
+        n = pos.shape[0]
+        r = MODE_RANK[mode]
+        k = 2 * r + 1
+        out = np.zeros((6 * n, n * k))
+        if mode in ("1s", "2a"):
+            eye = np.eye(3)
+            for i in range(n):
+                if mode == "1s":
+                    out[3 * i:3 * i + 3, 3 * i:3 * i + 3] = -eye
+                else:
+                    out[3 * n + 3 * i:3 * n + 3 * i + 3, 3 * i:3 * i + 3] = -eye / self.radius
+            return out
+        basis = np.eye(3) if r == 1 else compact_basis(r)
+        x = pos[:, None, :] - pos[None, :, :]
+        off = ~np.eye(n, dtype=bool)
+        for c in range(k):
+            vt = np.zeros((n, n, 3))
+            vr = np.zeros((n, n, 3))
+            vt[off] = _g.propulsion_t(mode, x[off], basis[c], self.radius)
+            vr[off] = _g.propulsion_r(mode, x[off], basis[c], self.radius)
+            # rows (i, alpha), columns (j, c)
+            out[:3 * n, c::k] = vt.transpose(0, 2, 1).reshape(3 * n, n)
+            out[3 * n:, c::k] = vr.transpose(0, 2, 1).reshape(3 * n, n)
+        return out
+
+    # --------------------------------------------------------------------------- fields
+    def _fields(self, points, positions, forces, torques, modes):
+        from ._unbounded_kernels import flow_kernel
+
+        pts = _v.array(points, "points", (None, 3))
+        pos, f, t, modes = self._config(positions, forces, torques, modes)
+        n = pos.shape[0]
+        vel = np.zeros((3, pts.shape[0]))
+        prs = np.zeros(pts.shape[0])
+        args, flags = self._kernel_args(n, f, t, modes)
+        flow_kernel(np.ascontiguousarray(pts.T), np.ascontiguousarray(pos.T), *args, flags, self.radius,
+                    self.viscosity, vel, prs)
+        return vel.T.copy(), prs
+
+    def flow(self, points, positions, forces=None, torques=None, modes=None) -> np.ndarray:
+        """Fluid velocity (P, 3) at ``points`` (eq. `fluid-flow-irred`), superposition of exact one-sphere flows.
+
+        ``u(r) = G^(1s)_j . F_j + G^(2a)_j . T_j + sum_{l sigma} Pi_j^(l sigma) . V_j^(l sigma)``; exact for one
+        sphere. Points inside a sphere are NaN.
+        """
+        return self._fields(points, positions, forces, torques, modes)[0]
+
+    def pressure(self, points, positions, forces=None, modes=None) -> np.ndarray:
+        """Fluid pressure (P,) at ``points`` (eq. `fuid-pressure-irred`): ``P_j . F_j + Lambda^(2s)_j . V^(2s)_j +
+        Lambda^(3s)_j . V^(3s)_j`` (only body forces and symmetric modes make pressure); NaN inside spheres."""
+        return self._fields(points, positions, forces, None, modes)[1]
+
+    # --------------------------------------------------------------------------- dissipation
+    def dissipation(self, positions, forces=None, torques=None, modes=None) -> float:
+        """Power dissipated in the fluid [force velocity].
+
+        ``E_dot = (F, T) . mu . (F, T) + sum_i sum_{l sigma} pi eta b k_(l sigma) |V_i^(l sigma)|^2
+        - (20/3) pi eta b^2 sum_{i != j} V_i^(2s) : (1 + b^2 lap/10) e_j(R_i)``,
+        i.e. the exact form ``F mu F + s K s`` (``K`` the Schur complement of the grand resistance in
+        the slip coordinates) with RPY mobilities, the exact one-body K and the leading (r^-3) pair
+        term of K, from the 2s modes (e_j the strain rate of sphere j's 2s flow). Exact for one sphere.
+        Overlapping pairs (r < 2b), where superposition has no meaning, enter with their pair term
+        evaluated at contact (r = 2b, same direction).
+        """
+        pos, f, t, modes = self._config(positions, forces, torques, modes)
+        n = pos.shape[0]
+        b, eta = self.radius, self.viscosity
+        total = 0.0
+        if f is not None or t is not None:
+            V, W = self.rigid_body_motion(pos, forces=f, torques=t)
+            if f is not None:
+                total += float(np.sum(f * V))
+            if t is not None:
+                total += float(np.sum(t * W))
+        if modes is None:
+            return total
+        for mode, k in DISSIPATION_COEFFICIENT.items():
+            full = modes.full(mode)
+            total += np.pi * eta * b * k * float(np.sum(full * full))
+        e2 = modes.full("2s")
+        if n > 1 and np.any(e2):
+            total += self._pair_dissipation_2s(pos, e2)
+        return total
+
+    def _pair_dissipation_2s(self, pos, e2) -> float:
+        b, eta = self.radius, self.viscosity
+        total = 0.0
+        n = pos.shape[0]
+        for i in range(n):  # O(N^2) memory-light loop over receivers
+            x = pos[i] - np.delete(pos, i, axis=0)
+            r = np.linalg.norm(x, axis=1, keepdims=True)
+            x = np.where(r < 2 * b, x * (2 * b / r), x)  # overlapping pairs: evaluated at contact
+            ej = np.delete(e2, i, axis=0)
+            total += -(20.0 / 3.0) * np.pi * eta * b**2 * float(np.sum(_faxen_strain_2s(x, ej, e2[i], b)))
+        return total
+
+
+def _faxen_strain_2s(x, ej, ei, b):
+    """``E_i : (1 + b^2 lap/10) e_j`` at displacement x = R_i - R_j of the 2s flow of sphere j (vector over j).
+
+    With ``u = (b^4/2) grad(phi) + (5/2) b^2 x phi``: ``(1 + b^2 lap/10) e = b^4 grad grad phi +
+    (5/2) b^2 [phi I + sym(x grad(phi))]``; the trace term drops against the traceless E_i.
+    """
+    r2 = np.einsum("pa,pa->p", x, x)
+    ex = np.einsum("pab,pb->pa", ej, x)  # E_j x
+    phi = np.einsum("pa,pa->p", x, ex) / r2**2.5
+    grad = 2 * ex / r2[:, None] ** 2.5 - 5 * phi[:, None] * x / r2[:, None]
+    eix = np.einsum("ab,pb->pa", ei, x)  # E_i x
+    xeix = np.einsum("pa,pa->p", x, eix)
+    # E_i : grad grad phi
+    hess = (2 * np.einsum("ab,pab->p", ei, ej) / r2**2.5 - 10 * np.einsum("pa,pa->p", eix, ex) / r2**3.5
+            - 5 * np.einsum("pa,pa->p", eix, grad) / r2 + 10 * phi * xeix / r2**2)
+    return b**4 * hess + 2.5 * b**2 * np.einsum("pa,pa->p", eix, grad)

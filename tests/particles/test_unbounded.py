@@ -1,0 +1,182 @@
+"""The Unbounded geometry: compiled actions against dense operators, exact one-body boundary
+conditions, symmetry and positivity of the grand mobility, dissipation, and bad input."""
+
+import numpy as np
+import pytest
+
+from particles import SlipModes, Unbounded
+from particles.greens import unbounded as g
+from particles.quadrature import sphere_quadrature
+from particles.unbounded import DISSIPATION_COEFFICIENT
+from tests.particles._fd import jacobian
+
+B, ETA = 1.2, 0.35
+FLUID = Unbounded(radius=B, viscosity=ETA)
+NODES, W = sphere_quadrature(16)
+ALL = dict(vs=0.7, ws=-1.3, V2s=1.1, V3t=-2.0, V3a=0.8, V3s=1.7, V4a=-1.2)
+
+
+def _config(rng, n, box):
+    pos = rng.uniform(0, box, size=(n, 3))
+    modes = SlipModes.uniaxial(rng.normal(size=(n, 3)), radius=B, **ALL)
+    return pos, rng.normal(size=(n, 3)), rng.normal(size=(n, 3)), modes
+
+
+@pytest.mark.parametrize("box", [30.0, 4.0])  # dilute, and dense with overlapping pairs
+def test_compiled_action_equals_dense_operators(box, rng):
+    pos, F, T, modes = _config(rng, 40, box)
+    V, Wv = FLUID.rigid_body_motion(pos, forces=F, torques=T, modes=modes)
+    ref = FLUID.mobility_matrix(pos) @ np.concatenate([F.ravel(), T.ravel()])
+    for mode in ("1s", "2a", "2s", "3t", "3a", "3s", "4a"):
+        ref = ref + FLUID.propulsion_matrix(pos, mode) @ modes.compact(mode).ravel()
+    scale = np.abs(ref).max()
+    np.testing.assert_allclose(V.ravel(), ref[:120], atol=1e-12 * scale)
+    np.testing.assert_allclose(Wv.ravel(), ref[120:], atol=1e-12 * scale)
+
+
+def test_mobility_matrix_symmetric_positive_definite(rng):
+    """Onsager: mu^TR_ij = (mu^RT_ji)^T, mu^TT and mu^RR symmetric; SPD for dense and overlapping
+    configurations thanks to the overlap form (the plain far form is not)."""
+    for box in (10.0, 3.0, 1.5):
+        pos = rng.uniform(0, box, size=(30, 3))
+        m = FLUID.mobility_matrix(pos)
+        np.testing.assert_allclose(m, m.T, atol=1e-15 / (ETA * B**3))
+        assert np.linalg.eigvalsh(m).min() > 0
+    n = 30
+    tr, rt = m[: 3 * n, 3 * n:], m[3 * n:, : 3 * n]
+    np.testing.assert_allclose(tr, rt.T, atol=1e-16)
+
+
+def test_one_sphere_flow_satisfies_boundary_condition(rng):
+    """For one sphere the flow is exact: u(R + b n) = V + Omega x (b n) + v^A(n) with V, Omega from
+    rigid_body_motion, for a body force, a body torque and every slip mode at once."""
+    R = np.array([[0.3, -1.0, 2.0]])
+    F, T = rng.normal(size=(1, 3)), rng.normal(size=(1, 3))
+    modes = SlipModes.uniaxial(rng.normal(size=(1, 3)), radius=B, **ALL)
+    V, Wv = FLUID.rigid_body_motion(R, forces=F, torques=T, modes=modes)
+    u = FLUID.flow(R + B * NODES, R, forces=F, torques=T, modes=modes)
+    want = V + np.cross(Wv, B * NODES) + modes.slip(NODES)[0]
+    np.testing.assert_allclose(u, want, atol=1e-12 * np.abs(want).max())
+    assert np.all(np.isnan(FLUID.flow(R + 0.5 * B * NODES[:3], R, forces=F)))
+
+
+def test_flow_and_pressure_equal_kernel_sums_and_solve_stokes(rng):
+    pos, F, T, modes = _config(rng, 5, 12.0)
+    pts = rng.uniform(-5, 17, size=(50, 3))
+    d = np.linalg.norm(pts[:, None] - pos[None], axis=2)
+    pts = pts[d.min(axis=1) > 1.5 * B]
+    u = FLUID.flow(pts, pos, forces=F, torques=T, modes=modes)
+    p = FLUID.pressure(pts, pos, forces=F, modes=modes)
+    want_u, want_p = 0.0, 0.0
+    for j in range(5):
+        x = pts - pos[j]
+        want_u = want_u + g.flow_force(x, F[j], B, ETA) + g.flow_torque(x, T[j], ETA)
+        want_p = want_p + g.pressure_force(x, F[j])
+        for mode, fn in (("2s", g.flow_2s), ("3t", g.flow_3t), ("3a", g.flow_3a), ("3s", g.flow_3s), ("4a", g.flow_4a)):
+            want_u = want_u + fn(x, modes.full(mode)[j], B)
+        want_p = want_p + g.pressure_2s(x, modes.full("2s")[j], B, ETA) + g.pressure_3s(x, modes.full("3s")[j], B, ETA)
+    np.testing.assert_allclose(u, want_u, atol=1e-12 * np.abs(want_u).max())
+    np.testing.assert_allclose(p, want_p, atol=1e-12 * np.abs(want_p).max())
+    jac = jacobian(lambda x: FLUID.flow(x, pos, forces=F, torques=T, modes=modes), pts, 1e-4)
+    np.testing.assert_allclose(np.einsum("paa->p", jac), 0, atol=1e-7 * np.abs(u).max())
+
+
+def test_two_spheres_reciprocity_of_propulsion_and_mobility(rng):
+    """Swapping the two spheres flips x: pi^(T,2s) is even, pi^(R,2s) odd, mu^RT odd."""
+    pos = np.array([[0.0, 0.0, 0.0], [3.0, 1.0, -2.0]])
+    modes = SlipModes.uniaxial(np.array([[0, 0, 1.0], [0, 0, 1.0]]), V2s=1.0)
+    V, Wv = FLUID.rigid_body_motion(pos, modes=modes)
+    np.testing.assert_allclose(V[0], -V[1], atol=1e-15)
+    np.testing.assert_allclose(Wv[0], Wv[1], atol=1e-15)
+
+
+def _volume_dissipation(u, rmin, n_r=40):
+    """Int_{r > rmin} 2 eta e:e dV by Gauss-Legendre in s = rmin/r and sphere quadrature."""
+    s, ws = np.polynomial.legendre.leggauss(n_r)
+    s, ws = 0.5 * (s + 1), 0.5 * ws
+    total = 0.0
+    for si, wi in zip(s, ws):
+        r = rmin / si
+        jac = jacobian(u, r * NODES, 1e-4 * r)
+        e = 0.5 * (jac + np.swapaxes(jac, 1, 2))
+        total += wi * rmin**3 / si**4 * np.sum(W * 2 * ETA * np.einsum("qab,qab->q", e, e))
+    return total
+
+
+@pytest.mark.parametrize("mode", sorted(DISSIPATION_COEFFICIENT))
+def test_one_body_dissipation_equals_volume_quadrature(mode, rng):
+    R = np.zeros((1, 3))
+    modes = SlipModes.uniaxial(rng.normal(size=(1, 3)), **{"V" + mode: 1.3})
+    direct = _volume_dissipation(lambda x: FLUID.flow(x, R, modes=modes), B)
+    assert FLUID.dissipation(R, modes=modes) == pytest.approx(direct, rel=1e-7)
+
+
+def test_one_body_dissipation_with_force_torque_and_self_propulsion(rng):
+    """A forced swimmer: E_dot = F^2/(6 pi eta b) + T^2/(8 pi eta b^3) + slip terms; pure 1s/2a slip
+    dissipates nothing."""
+    R = np.zeros((1, 3))
+    F, T = rng.normal(size=(1, 3)), rng.normal(size=(1, 3))
+    modes = SlipModes.uniaxial(rng.normal(size=(1, 3)), radius=B, **ALL)
+    direct = _volume_dissipation(lambda x: FLUID.flow(x, R, forces=F, torques=T, modes=modes), B, n_r=60)
+    assert FLUID.dissipation(R, forces=F, torques=T, modes=modes) == pytest.approx(direct, rel=1e-6)
+    only_rigid = SlipModes.uniaxial(rng.normal(size=(1, 3)), vs=2.0, ws=1.0, radius=B)
+    assert FLUID.dissipation(R, modes=only_rigid) == 0.0
+
+
+def test_many_body_dissipation_positive_and_pair_term_symmetric(rng):
+    pos = np.array([[0.0, 0.0, 0.0], [2.6, 0.4, -0.3]])
+    m1 = SlipModes.uniaxial(rng.normal(size=(2, 3)), V2s=1.0)
+    single = sum(FLUID.dissipation(pos[[k]], modes=m1[k]) for k in range(2))
+    pair = FLUID.dissipation(pos, modes=m1) - single
+    swapped = FLUID.dissipation(pos[::-1], modes=m1[[1, 0]]) - single
+    assert pair == pytest.approx(swapped, rel=1e-12)
+    assert abs(pair) > 1e-3 * single  # the pair term is there
+    for box in (12.0, 5.0):  # 60 spheres: dense; and heavily overlapping
+        pos, F, T, modes = _config(rng, 60, box)
+        assert FLUID.dissipation(pos, F, T, modes) > 0
+        aligned = SlipModes.uniaxial(np.tile([0, 0, 1.0], (60, 1)), V2s=1.0)
+        assert FLUID.dissipation(pos, modes=aligned) > 0
+
+
+def test_stresslet_and_mobilities():
+    modes = SlipModes.uniaxial([[0, 0, 1.0]], V2s=2.0)
+    np.testing.assert_allclose(FLUID.stresslet(modes), -(20 / 3) * np.pi * ETA * B**2 * modes.full("2s"))
+    np.testing.assert_allclose(FLUID.stresslet(modes, kind="traction"), -4 * np.pi * ETA * B**2 * modes.full("2s"))
+    assert FLUID.mu_t == pytest.approx(1 / (6 * np.pi * ETA * B))
+    assert FLUID.mu_r == pytest.approx(1 / (8 * np.pi * ETA * B**3))
+    with pytest.raises(ValueError, match="kind must be one of"):
+        FLUID.stresslet(modes, kind="x")
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(radius=0.0, viscosity=1.0), "radius must be a positive finite number"),
+    (dict(radius=1.0, viscosity=-1.0), "viscosity must be a positive finite number"),
+    (dict(radius=np.nan, viscosity=1.0), "radius must be a positive finite number"),
+])
+def test_bad_geometry(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Unbounded(**kwargs)
+
+
+def test_bad_configuration():
+    pos = np.array([[0.0, 0, 0], [3.0, 0, 0]])
+    with pytest.raises(ValueError, match=r"positions must have shape \(N, 3\)"):
+        FLUID.rigid_body_motion(np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="positions must be finite"):
+        FLUID.rigid_body_motion([[0, 0, np.nan]])
+    with pytest.raises(ValueError, match="particles 0 and 1 coincide"):
+        FLUID.rigid_body_motion([[1.0, 2, 3], [1.0, 2, 3]], forces=np.ones((2, 3)))
+    with pytest.raises(ValueError, match=r"forces must have shape \(2, 3\)"):
+        FLUID.rigid_body_motion(pos, forces=np.ones((3, 3)))
+    with pytest.raises(ValueError, match="torques must be finite"):
+        FLUID.rigid_body_motion(pos, torques=[[0, 0, np.inf], [0, 0, 0]])
+    with pytest.raises(ValueError, match="modes describe 1 particles but positions hold 2"):
+        FLUID.rigid_body_motion(pos, modes=SlipModes.uniaxial([[0, 0, 1.0]], vs=1.0))
+    with pytest.raises(ValueError, match=r"points must have shape \(N, 3\)"):
+        FLUID.flow(np.zeros(3), pos)
+    with pytest.raises(ValueError, match="unknown slip mode"):
+        FLUID.propulsion_matrix(pos, "5a")
+    with pytest.raises(ValueError, match="coincide"):
+        pos_big = np.random.default_rng(0).uniform(size=(300, 3))
+        pos_big[7] = pos_big[123]
+        FLUID.mobility_matrix(pos_big)
