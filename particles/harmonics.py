@@ -39,6 +39,7 @@ __all__ = [
     "compose_reducible",
     "decompose_reducible",
     "antisymmetric_weight",
+    "expansion_norm",
     "trace_weight",
 ]
 
@@ -224,13 +225,14 @@ _SLIP_A = {2: 1.0, 3: 1.0 / 9.0, 4: 1.0 / 60.0}  # eq. slip-truncation (2a, 3a, 
 _SLIP_T = {2: 1.0 / 3.0, 3: 1.0 / 15.0, 4: 1.0 / 126.0}  # 3t: eq. slip-truncation; 2t, 4t: V^(lt) = trace
 
 
-def _slip_norm(l: int) -> float:
+def expansion_norm(l: int) -> float:
+    """``(l-1)! (2l-3)!!``: the slip expansion is ``sum_l V^(l) . Y^(l-1) / ((l-1)!(2l-3)!!)``."""
     return float(factorial(l - 1) * double_factorial(2 * l - 3))
 
 
 def antisymmetric_weight(l: int) -> float:
     """``alpha_l`` of the decomposition (2a: 1, 3a: 2/3, 4a: 3/2; the printed appendix has (l-1)/l)."""
-    return _SLIP_A[l] * _slip_norm(l)
+    return _SLIP_A[l] * expansion_norm(l)
 
 
 def trace_weight(l: int) -> float:
@@ -239,7 +241,7 @@ def trace_weight(l: int) -> float:
     The printed appendix has ``l(l-1)/(2(2l-1))`` (1/3, 3/5, 6/7), which at l = 4 is not
     consistent with its own trace projection; see docs/conventions.md.
     """
-    return _SLIP_T[l] * _slip_norm(l)
+    return _SLIP_T[l] * expansion_norm(l)
 
 
 def _stf_last(t: np.ndarray, l: int) -> np.ndarray:

@@ -23,8 +23,6 @@ All mode amplitudes have units of velocity.
 
 from __future__ import annotations
 
-from math import factorial
-
 import numpy as np
 
 from . import _validate as _v
@@ -32,6 +30,7 @@ from .harmonics import (
     compose_reducible,
     decompose_reducible,
     double_factorial,
+    expansion_norm,
     from_compact,
     harmonic,
     to_compact,
@@ -292,8 +291,3 @@ def _check_stf(arr: np.ndarray, r: int, name: str) -> None:
     if np.max(np.abs(tr)) > 1e-10 * scale:
         raise ValueError(f"{name} must be traceless; max |trace| = {np.max(np.abs(tr)):.3g}")
 
-
-# normalisation of the general expansion, kept here for reference in tests
-def expansion_norm(l: int) -> float:
-    """``(l-1)! (2l-3)!!``: the slip expansion is ``sum_l V^(l) . Y^(l-1) / ((l-1)!(2l-3)!!)``."""
-    return float(factorial(l - 1) * double_factorial(2 * l - 3))

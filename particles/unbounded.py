@@ -21,10 +21,10 @@ from .greens import unbounded as _g
 from .harmonics import compact_basis
 from .modes import ACTIVE_MODES, MODE_RANK, SlipModes
 
-__all__ = ["Unbounded", "DISSIPATION_COEFFICIENT"]
+__all__ = ["Unbounded", "DISSIPATION_COEFFICIENT", "precompile"]
 
 #: one-body dissipation of a free sphere, ``E_dot = pi eta b k |V^(l sigma)|^2`` (Frobenius norm of the
-#: full tensor); 2s and 3t derived in closed form, all checked by volume quadrature of 2 eta e:e
+#: full tensor); derivations in docs/conventions.md section 5, all checked by volume quadrature of 2 eta e:e
 DISSIPATION_COEFFICIENT = {"2s": 4.0, "3t": 16.0 / 675.0, "3a": 16.0 / 405.0, "3s": 19.0 / 270.0, "4a": 2.0 / 4725.0}
 
 _SYM2 = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -318,3 +318,20 @@ def _faxen_strain_2s(x, ej, ei, b):
     hess = (2 * np.einsum("ab,pab->p", ei, ej) / r2**2.5 - 10 * np.einsum("pa,pa->p", eix, ex) / r2**3.5
             - 5 * np.einsum("pa,pa->p", eix, grad) / r2 + 10 * phi * xeix / r2**2)
     return b**4 * hess + 2.5 * b**2 * np.einsum("pa,pa->p", eix, grad)
+
+
+def precompile() -> float:
+    """Compile (or load from numba's cache) the unbounded-fluid kernels; returns the seconds it took.
+
+    The first call of :meth:`Unbounded.rigid_body_motion` or :meth:`Unbounded.flow` in a process pays
+    this cost otherwise (a few seconds on an empty cache, well under one with a warm cache).
+    """
+    import time
+
+    t0 = time.perf_counter()
+    fluid = Unbounded(radius=1.0, viscosity=1.0)
+    pos = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]])
+    modes = SlipModes.uniaxial(np.array([[0, 0, 1.0], [0, 1.0, 0]]), V2s=1.0, V3t=1.0, V3a=1.0, V3s=1.0, V4a=1.0)
+    fluid.rigid_body_motion(pos, forces=np.ones((2, 3)), torques=np.ones((2, 3)), modes=modes)
+    fluid.flow(np.array([[0.0, 0.0, 5.0]]), pos, forces=np.ones((2, 3)), modes=modes)
+    return time.perf_counter() - t0

@@ -3,7 +3,8 @@ import pytest
 
 from particles import SlipModes
 from particles.harmonics import harmonic
-from particles.modes import expansion_norm, project_surface_field
+from particles.harmonics import expansion_norm
+from particles.modes import project_surface_field
 from particles.quadrature import sphere_quadrature, surface_average
 
 Z = np.array([[0.0, 0.0, 1.0]])
