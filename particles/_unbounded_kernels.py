@@ -37,6 +37,44 @@ def _sym3_dot(s, j, dx, dy, dz):
     return ax, ay, az
 
 
+@jit(inline="always")
+def _cross(ax, ay, az, bx, by, bz):
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@jit(inline="always")
+def _phi2(e, j, dx, dy, dz, idr2, idr5):
+    """E.x, phi = x.E.x/r^5 and grad(phi) for the symmetric rank-2 tensor of source j."""
+    ex, ey, ez = _sym2_dot(e, j, dx, dy, dz)
+    phi = (ex * dx + ey * dy + ez * dz) * idr5
+    return ex, ey, ez, phi, 2.0 * ex * idr5 - 5.0 * phi * dx * idr2, 2.0 * ey * idr5 - 5.0 * phi * dy * idr2, \
+        2.0 * ez * idr5 - 5.0 * phi * dz * idr2
+
+
+@jit(inline="always")
+def _psi3(s, j, dx, dy, dz, idr2, idr7):
+    """S:xx, psi = S:xxx/r^7 and grad(psi) for the symmetric rank-3 tensor of source j."""
+    sx, sy, sz = _sym3_dot(s, j, dx, dy, dz)
+    psi = (sx * dx + sy * dy + sz * dz) * idr7
+    return sx, sy, sz, psi, 3.0 * sx * idr7 - 7.0 * psi * dx * idr2, 3.0 * sy * idr7 - 7.0 * psi * dy * idr2, \
+        3.0 * sz * idr7 - 7.0 * psi * dz * idr2
+
+
+@jit(inline="always")
+def _flow_3t(v, j, dx, dy, dz, idr3, idr5, b3):
+    ux, uy, uz = v[0, j], v[1, j], v[2, j]
+    xv = 3.0 * (dx * ux + dy * uy + dz * uz) * idr5
+    k = b3 / 45.0
+    return k * (xv * dx - ux * idr3), k * (xv * dy - uy * idr3), k * (xv * dz - uz * idr3)
+
+
+@jit(inline="always")
+def _swirl(ax, ay, az, dx, dy, dz, q):
+    """q x x a: the toroidal 3a (a = A.x, q = -b^3/(9 r^5)) and 4a (a = B:xx, q = -b^4/(60 r^7)) flows."""
+    cx, cy, cz = _cross(dx, dy, dz, ax, ay, az)
+    return q * cx, q * cy, q * cz
+
+
 @jit(parallel=True)
 def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg):
     """Add pair contributions (j != i) to vel, omg (3, N): mobility (far RPY) and propulsion.
@@ -65,7 +103,7 @@ def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta
             idr3 = idr2 * idr
             idr5 = idr3 * idr2
             idr7 = idr5 * idr2
-            if hf:
+            if hf:  # RPY F^0_i F^0_j G and rotlet of a Stokeslet
                 fx, fy, fz = force[0, j], force[1, j], force[2, j]
                 xf = dx * fx + dy * fy + dz * fz
                 a = c8 * (idr + (2.0 / 3.0) * b2 * idr3)
@@ -73,77 +111,65 @@ def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta
                 vx += a * fx + c * dx
                 vy += a * fy + c * dy
                 vz += a * fz + c * dz
-                wx += c8 * idr3 * (fy * dz - fz * dy)
-                wy += c8 * idr3 * (fz * dx - fx * dz)
-                wz += c8 * idr3 * (fx * dy - fy * dx)
+                cx, cy, cz = _cross(fx, fy, fz, dx, dy, dz)
+                wx += c8 * idr3 * cx
+                wy += c8 * idr3 * cy
+                wz += c8 * idr3 * cz
             if ht:
                 tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
-                vx += c8 * idr3 * (ty * dz - tz * dy)
-                vy += c8 * idr3 * (tz * dx - tx * dz)
-                vz += c8 * idr3 * (tx * dy - ty * dx)
+                cx, cy, cz = _cross(tx, ty, tz, dx, dy, dz)
+                vx += c8 * idr3 * cx
+                vy += c8 * idr3 * cy
+                vz += c8 * idr3 * cz
                 xt = 3.0 * (dx * tx + dy * ty + dz * tz) * idr5
                 wx += c16 * (xt * dx - tx * idr3)
                 wy += c16 * (xt * dy - ty * idr3)
                 wz += c16 * (xt * dz - tz * idr3)
             if h2s:
-                ex, ey, ez = _sym2_dot(e2s, j, dx, dy, dz)
-                phi = (ex * dx + ey * dy + ez * dz) * idr5
-                gx = 2.0 * ex * idr5 - 5.0 * phi * dx * idr2
-                gy = 2.0 * ey * idr5 - 5.0 * phi * dy * idr2
-                gz = 2.0 * ez * idr5 - 5.0 * phi * dz * idr2
+                ex, ey, ez, phi, gx, gy, gz = _phi2(e2s, j, dx, dy, dz, idr2, idr5)
                 p1 = 2.5 * b2 * phi
                 p2 = (4.0 / 3.0) * b4
                 vx += p1 * dx + p2 * gx
                 vy += p1 * dy + p2 * gy
                 vz += p1 * dz + p2 * gz
-                q = -2.5 * b2 * idr5
-                wx += q * (dy * ez - dz * ey)
-                wy += q * (dz * ex - dx * ez)
-                wz += q * (dx * ey - dy * ex)
+                ux, uy, uz = _swirl(ex, ey, ez, dx, dy, dz, -2.5 * b2 * idr5)
+                wx += ux
+                wy += uy
+                wz += uz
             if h3t:
-                ux, uy, uz = v3t[0, j], v3t[1, j], v3t[2, j]
-                xv = 3.0 * (dx * ux + dy * uy + dz * uz) * idr5
-                k = b3 / 45.0
-                vx += k * (xv * dx - ux * idr3)
-                vy += k * (xv * dy - uy * idr3)
-                vz += k * (xv * dz - uz * idr3)
+                ux, uy, uz = _flow_3t(v3t, j, dx, dy, dz, idr3, idr5, b3)
+                vx += ux
+                vy += uy
+                vz += uz
             if h3a:
-                ax_, ay_, az_ = _sym2_dot(a3a, j, dx, dy, dz)
-                q = -(b3 / 9.0) * idr5
-                vx += q * (dy * az_ - dz * ay_)
-                vy += q * (dz * ax_ - dx * az_)
-                vz += q * (dx * ay_ - dy * ax_)
-                phi = (ax_ * dx + ay_ * dy + az_ * dz) * idr5
-                k = -(b3 / 18.0)
-                wx += k * (2.0 * ax_ * idr5 - 5.0 * phi * dx * idr2)
-                wy += k * (2.0 * ay_ * idr5 - 5.0 * phi * dy * idr2)
-                wz += k * (2.0 * az_ * idr5 - 5.0 * phi * dz * idr2)
+                ax_, ay_, az_, phi, gx, gy, gz = _phi2(a3a, j, dx, dy, dz, idr2, idr5)
+                ux, uy, uz = _swirl(ax_, ay_, az_, dx, dy, dz, -(b3 / 9.0) * idr5)
+                vx += ux
+                vy += uy
+                vz += uz
+                wx -= (b3 / 18.0) * gx
+                wy -= (b3 / 18.0) * gy
+                wz -= (b3 / 18.0) * gz
             if h3s:
-                sx, sy, sz = _sym3_dot(s3s, j, dx, dy, dz)
-                psi = (sx * dx + sy * dy + sz * dz) * idr7
-                gx = 3.0 * sx * idr7 - 7.0 * psi * dx * idr2
-                gy = 3.0 * sy * idr7 - 7.0 * psi * dy * idr2
-                gz = 3.0 * sz * idr7 - 7.0 * psi * dz * idr2
+                sx, sy, sz, psi, gx, gy, gz = _psi3(s3s, j, dx, dy, dz, idr2, idr7)
                 cg = (25.0 / 72.0) * b5 - (7.0 / 144.0) * b3 * r2
                 cx = (7.0 / 18.0) * b3 * psi
                 vx += cg * gx + cx * dx
                 vy += cg * gy + cx * dy
                 vz += cg * gz + cx * dz
-                q = -(35.0 / 48.0) * b3 * idr7
-                wx += q * (dy * sz - dz * sy)
-                wy += q * (dz * sx - dx * sz)
-                wz += q * (dx * sy - dy * sx)
+                ux, uy, uz = _swirl(sx, sy, sz, dx, dy, dz, -(35.0 / 48.0) * b3 * idr7)
+                wx += ux
+                wy += uy
+                wz += uz
             if h4a:
-                sx, sy, sz = _sym3_dot(b4a, j, dx, dy, dz)
-                q = -(b4 / 60.0) * idr7
-                vx += q * (dy * sz - dz * sy)
-                vy += q * (dz * sx - dx * sz)
-                vz += q * (dx * sy - dy * sx)
-                psi = (sx * dx + sy * dy + sz * dz) * idr7
-                k = -(b4 / 120.0)
-                wx += k * (3.0 * sx * idr7 - 7.0 * psi * dx * idr2)
-                wy += k * (3.0 * sy * idr7 - 7.0 * psi * dy * idr2)
-                wz += k * (3.0 * sz * idr7 - 7.0 * psi * dz * idr2)
+                sx, sy, sz, psi, gx, gy, gz = _psi3(b4a, j, dx, dy, dz, idr2, idr7)
+                ux, uy, uz = _swirl(sx, sy, sz, dx, dy, dz, -(b4 / 60.0) * idr7)
+                vx += ux
+                vy += uy
+                vz += uz
+                wx -= (b4 / 120.0) * gx
+                wy -= (b4 / 120.0) * gy
+                wz -= (b4 / 120.0) * gz
         vel[0, i] += vx
         vel[1, i] += vy
         vel[2, i] += vz
@@ -184,7 +210,7 @@ def flow_kernel(points, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, e
             idr3 = idr2 * idr
             idr5 = idr3 * idr2
             idr7 = idr5 * idr2
-            if hf:
+            if hf:  # Stokes' translating sphere F^0 G
                 fx, fy, fz = force[0, j], force[1, j], force[2, j]
                 xf = dx * fx + dy * fy + dz * fz
                 a = c8 * (idr + b2 * idr3 / 3.0)
@@ -194,40 +220,30 @@ def flow_kernel(points, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, e
                 vz += a * fz + c * dz
                 pr += c4 * xf * idr3
             if ht:
-                tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
-                vx += c8 * idr3 * (ty * dz - tz * dy)
-                vy += c8 * idr3 * (tz * dx - tx * dz)
-                vz += c8 * idr3 * (tx * dy - ty * dx)
+                cx, cy, cz = _cross(torque[0, j], torque[1, j], torque[2, j], dx, dy, dz)
+                vx += c8 * idr3 * cx
+                vy += c8 * idr3 * cy
+                vz += c8 * idr3 * cz
             if h2s:
-                ex, ey, ez = _sym2_dot(e2s, j, dx, dy, dz)
-                phi = (ex * dx + ey * dy + ez * dz) * idr5
-                gx = 2.0 * ex * idr5 - 5.0 * phi * dx * idr2
-                gy = 2.0 * ey * idr5 - 5.0 * phi * dy * idr2
-                gz = 2.0 * ez * idr5 - 5.0 * phi * dz * idr2
+                ex, ey, ez, phi, gx, gy, gz = _phi2(e2s, j, dx, dy, dz, idr2, idr5)
                 p1 = 2.5 * b2 * phi
                 vx += p1 * dx + 0.5 * b4 * gx
                 vy += p1 * dy + 0.5 * b4 * gy
                 vz += p1 * dz + 0.5 * b4 * gz
                 pr += 5.0 * eta * b2 * phi
             if h3t:
-                ux, uy, uz = v3t[0, j], v3t[1, j], v3t[2, j]
-                xv = 3.0 * (dx * ux + dy * uy + dz * uz) * idr5
-                k = b3 / 45.0
-                vx += k * (xv * dx - ux * idr3)
-                vy += k * (xv * dy - uy * idr3)
-                vz += k * (xv * dz - uz * idr3)
+                ux, uy, uz = _flow_3t(v3t, j, dx, dy, dz, idr3, idr5, b3)
+                vx += ux
+                vy += uy
+                vz += uz
             if h3a:
                 ax_, ay_, az_ = _sym2_dot(a3a, j, dx, dy, dz)
-                q = -(b3 / 9.0) * idr5
-                vx += q * (dy * az_ - dz * ay_)
-                vy += q * (dz * ax_ - dx * az_)
-                vz += q * (dx * ay_ - dy * ax_)
+                ux, uy, uz = _swirl(ax_, ay_, az_, dx, dy, dz, -(b3 / 9.0) * idr5)
+                vx += ux
+                vy += uy
+                vz += uz
             if h3s:
-                sx, sy, sz = _sym3_dot(s3s, j, dx, dy, dz)
-                psi = (sx * dx + sy * dy + sz * dz) * idr7
-                gx = 3.0 * sx * idr7 - 7.0 * psi * dx * idr2
-                gy = 3.0 * sy * idr7 - 7.0 * psi * dy * idr2
-                gz = 3.0 * sz * idr7 - 7.0 * psi * dz * idr2
+                sx, sy, sz, psi, gx, gy, gz = _psi3(s3s, j, dx, dy, dz, idr2, idr7)
                 cg = (5.0 / 48.0) * b5 - (35.0 / 720.0) * b3 * r2
                 cx = (7.0 / 18.0) * b3 * psi
                 vx += cg * gx + cx * dx
@@ -236,10 +252,10 @@ def flow_kernel(points, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, e
                 pr += (35.0 / 24.0) * eta * b3 * psi
             if h4a:
                 sx, sy, sz = _sym3_dot(b4a, j, dx, dy, dz)
-                q = -(b4 / 60.0) * idr7
-                vx += q * (dy * sz - dz * sy)
-                vy += q * (dz * sx - dx * sz)
-                vz += q * (dx * sy - dy * sx)
+                ux, uy, uz = _swirl(sx, sy, sz, dx, dy, dz, -(b4 / 60.0) * idr7)
+                vx += ux
+                vy += uy
+                vz += uz
         if inside > 0:
             vx = vy = vz = pr = np.nan
         vel[0, p] = vx
