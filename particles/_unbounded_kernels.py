@@ -38,6 +38,16 @@ def _sym3_dot(s, j, dx, dy, dz):
 
 
 @jit(inline="always")
+def _inverse_powers(r2):
+    """1/r, 1/r^2, 1/r^3, 1/r^5, 1/r^7; all zero for r = 0 (the self pair drops out of every term)."""
+    idr = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
+    idr2 = idr * idr
+    idr3 = idr2 * idr
+    idr5 = idr3 * idr2
+    return idr, idr2, idr3, idr5, idr5 * idr2
+
+
+@jit(inline="always")
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
@@ -98,11 +108,7 @@ def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta
             dy = yi - pos[1, j]
             dz = zi - pos[2, j]
             r2 = dx * dx + dy * dy + dz * dz
-            idr = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
-            idr2 = idr * idr
-            idr3 = idr2 * idr
-            idr5 = idr3 * idr2
-            idr7 = idr5 * idr2
+            idr, idr2, idr3, idr5, idr7 = _inverse_powers(r2)
             if hf:  # RPY F^0_i F^0_j G and rotlet of a Stokeslet
                 fx, fy, fz = force[0, j], force[1, j], force[2, j]
                 xf = dx * fx + dy * fy + dz * fz
@@ -205,11 +211,7 @@ def flow_kernel(points, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, e
             dz = zi - pos[2, j]
             r2 = dx * dx + dy * dy + dz * dz
             inside += r2 < inside_r2
-            idr = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
-            idr2 = idr * idr
-            idr3 = idr2 * idr
-            idr5 = idr3 * idr2
-            idr7 = idr5 * idr2
+            idr, idr2, idr3, idr5, idr7 = _inverse_powers(r2)
             if hf:  # Stokes' translating sphere F^0 G
                 fx, fy, fz = force[0, j], force[1, j], force[2, j]
                 xf = dx * fx + dy * fy + dz * fz
