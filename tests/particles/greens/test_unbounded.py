@@ -183,3 +183,24 @@ def test_rpy_closed_forms_and_overlap_continuity(rng):
         np.testing.assert_allclose(inner, outer, atol=1e-10 / (ETA * B))
     np.testing.assert_allclose(g.mu_tt(1e-14 * n, B, ETA), np.eye(3) / (6 * np.pi * ETA * B), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(g.mu_rr(1e-14 * n, B, ETA), np.eye(3) / (8 * np.pi * ETA * B**3), rtol=1e-12, atol=1e-15)
+
+
+def test_2s_flow_is_the_corrected_appendix_operator_form(rng):
+    """Exact 2s flow = (20 pi eta b^2/3) F^1_j grad_j G : E with F^1 = 1 + b^2 lap/10, and
+    pi^(T,2s) = (20 pi eta b^2/3) F^0_i F^1_j grad_j G : E (the appendix's form with 28 -> 20).
+    grad_{R_j} G : E = 3 x (x.E.x)/(8 pi eta r^5) by hand; lap G is biharmonic-free (lap^2 = 0 off the
+    source) so F^0 F^1 = 1 + (b^2/6 + b^2/10) lap; Laplacians by finite differences."""
+    E = SlipModes.uniaxial(rng.normal(size=(1, 3)), V2s=1.0).full("2s")[0]
+    c = 20 * np.pi * ETA * B**2 / 3
+
+    def dipole(x):
+        r = np.linalg.norm(x, axis=1, keepdims=True)
+        return 3 * x * np.einsum("pa,ab,pb->p", x, E, x)[:, None] / (8 * np.pi * ETA * r**5)
+
+    x = _points(rng, n=5, rmin=3.0, rmax=6.0)
+    lap = laplacian(dipole, x, 1e-3)
+    scale = np.abs(g.flow_2s(x, E, B)).max()
+    np.testing.assert_allclose(g.flow_2s(x, E, B), c * (dipole(x) + B**2 / 10 * lap), atol=1e-8 * scale)
+    np.testing.assert_allclose(g.propulsion_t("2s", x, E, B), c * (dipole(x) + (B**2 / 6 + B**2 / 10) * lap),
+                               atol=1e-8 * scale)
+    np.testing.assert_allclose(laplacian(lambda y: laplacian(dipole, y, 1e-2), x, 1e-1), 0, atol=1e-5 * scale / c)
