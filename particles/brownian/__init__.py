@@ -1,0 +1,1 @@
+"""Brownian dynamics of active colloids (eq. `mobility-formulation`, ``dR/dt = V``, ``dp/dt = Omega x p``)."""
