@@ -1,0 +1,108 @@
+"""Compiled Brownian dynamics of non-interacting active spheres (one-body mobilities), vectorised
+over realizations: the fast path for ideal, trapped and sedimenting swimmers.
+
+Euler-Maruyama for positions and an exact rotation of p by the rotation vector
+``Omega dt + sqrt(2 kT mu_R dt) zeta`` (Rodrigues), so ``|p| = 1`` always and the Ito drift on the
+sphere comes out right:
+
+``R(t+dt) = R + (V^A + mu_T F) dt + sqrt(2 kT mu_T dt) xi``,  ``V^A = vs p``,  ``Omega = ws p + mu_R T``.
+
+In a plane with unit normal ``n`` (monolayers: ``n = z``; vertical 2D sedimentation: ``n = y``)
+translation noise is projected on the plane and rotations are about ``n`` only.
+Supported fields: HarmonicTraps, ConstantForce/Gravity, ConstantTorque, BottomHeavy, HarmonicWall.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange
+
+from .._jit import jit
+from .rng import normal
+
+# status codes returned per realization
+OK, NAN, JUMP = 0, 1, 2
+
+
+@jit(inline="always")
+def _rotate(px, py, pz, tx, ty, tz):
+    """Rotate p by the rotation vector t (Rodrigues), ``p + s (t x p) + c t x (t x p)`` with
+    ``s = sin|t|/|t|``, ``c = (1 - cos|t|)/|t|^2`` (Taylor series in |t|^2 below 1/16: error < 1e-15).
+    One Newton step ``p (3 - p.p)/2`` keeps |p| = 1 against round-off."""
+    t2 = tx * tx + ty * ty + tz * tz
+    if t2 < 0.0625:
+        sc = 1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0 * (1.0 - t2 / 110.0))))
+        cc = 0.5 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0 * (1.0 - t2 / 90.0 * (1.0 - t2 / 132.0)))))
+    else:
+        th = math.sqrt(t2)
+        sc = math.sin(th) / th
+        cc = (1.0 - math.cos(th)) / t2
+    cx, cy, cz = ty * pz - tz * py, tz * px - tx * pz, tx * py - ty * px
+    dx, dy, dz = ty * cz - tz * cy, tz * cx - tx * cz, tx * cy - ty * cx
+    qx = px + sc * cx + cc * dx
+    qy = py + sc * cy + cc * dy
+    qz = pz + sc * cz + cc * dz
+    g = 1.5 - 0.5 * (qx * qx + qy * qy + qz * qz)
+    return qx * g, qy * g, qz * g
+
+
+@jit(parallel=True)
+def run_ideal(pos, ori, rng, nsteps, dt, mu_t, mu_r, kT, vs, ws, trap_k, centres, force, torque, T0, wall_k,
+              wall_h, plane, planar, max_jump, status, fail_step, fail_particle):
+    """Advance pos, ori (M, N, 3) in place by nsteps. rng (M, 4) uint64 streams, one per realization.
+
+    Stops a realization at the first NaN or displacement larger than max_jump and records it.
+    """
+    m_tot, n = pos.shape[0], pos.shape[1]
+    st = math.sqrt(2.0 * kT * mu_t * dt)
+    sr = math.sqrt(2.0 * kT * mu_r * dt)
+    nx, ny, nz = plane[0], plane[1], plane[2]
+    for m in prange(m_tot):
+        s = rng[m]
+        if status[m] != OK:
+            continue
+        for step in range(nsteps):
+            for i in range(n):
+                x, y, z = pos[m, i, 0], pos[m, i, 1], pos[m, i, 2]
+                px, py, pz = ori[m, i, 0], ori[m, i, 1], ori[m, i, 2]
+                fx = force[0] - trap_k * (x - centres[i, 0])
+                fy = force[1] - trap_k * (y - centres[i, 1])
+                fz = force[2] - trap_k * (z - centres[i, 2])
+                if z < wall_h:
+                    fz += wall_k * (wall_h - z)
+                tqx = torque[0] + T0 * py
+                tqy = torque[1] - T0 * px
+                tqz = torque[2]
+                g1, g2, g3 = normal(s), normal(s), normal(s)
+                dx = (vs * px + mu_t * fx) * dt + st * g1
+                dy = (vs * py + mu_t * fy) * dt + st * g2
+                dz = (vs * pz + mu_t * fz) * dt + st * g3
+                if planar:
+                    # confined to the plane: remove the normal displacement; rotate about n only
+                    dn = dx * nx + dy * ny + dz * nz
+                    dx -= dn * nx
+                    dy -= dn * ny
+                    dz -= dn * nz
+                    w = (ws * (px * nx + py * ny + pz * nz) + mu_r * (tqx * nx + tqy * ny + tqz * nz)) * dt + sr * normal(s)
+                    tx, ty, tz = w * nx, w * ny, w * nz
+                else:
+                    tx = (ws * px + mu_r * tqx) * dt + sr * normal(s)
+                    ty = (ws * py + mu_r * tqy) * dt + sr * normal(s)
+                    tz = (ws * pz + mu_r * tqz) * dt + sr * normal(s)
+                jump = dx * dx + dy * dy + dz * dz
+                if not (jump <= max_jump * max_jump):
+                    status[m] = NAN if jump != jump else JUMP
+                    fail_step[m] = step
+                    fail_particle[m] = i
+                    break
+                pos[m, i, 0] = x + dx
+                pos[m, i, 1] = y + dy
+                pos[m, i, 2] = z + dz
+                px, py, pz = _rotate(px, py, pz, tx, ty, tz)
+                ori[m, i, 0] = px
+                ori[m, i, 1] = py
+                ori[m, i, 2] = pz
+            if status[m] != OK:
+                break

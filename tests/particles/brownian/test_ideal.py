@@ -1,0 +1,142 @@
+"""Compiled ideal-particle Brownian dynamics against exact results. Tolerances: 5 standard errors of
+the ensemble mean (realizations are independent), plus the O(dt) Euler-Maruyama bias where stated."""
+
+import numba
+import numpy as np
+import pytest
+
+import particles
+from particles.brownian import forces as F
+from particles.brownian.integrators import SimulationError, make_ideal_integrator
+
+FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, mu_T = 4/3
+MU_T, MU_R = FLUID.mu_t, FLUID.mu_r
+KT = 1.0
+DT_, DR_ = KT * MU_T, KT * MU_R
+
+
+def _msd_exact(t, d, v0):
+    dr = (d - 1) * DR_
+    return 2 * d * DT_ * t + 2 * v0**2 / dr * (t - (1 - np.exp(-dr * t)) / dr)
+
+
+def _mean_se(x):
+    return x.mean(), x.std(ddof=1) / np.sqrt(len(x))
+
+
+@pytest.mark.parametrize("plane", [(0.0, 0.0, 1.0), None])
+def test_free_abp_mean_square_displacement(plane):
+    d = 2 if plane else 3
+    v0 = 2.0
+    p0 = np.array([[1.0, 0.0, 0.0]])
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, plane=plane)
+    st = init(np.zeros((1, 3)), p0, realizations=40_000, seed=11)
+    t = 0.0
+    for n in (100, 400, 1500):
+        step(st, n - round(t / st.dt))
+        t = st.time
+        disp2 = np.einsum("ma,ma->m", st.positions[:, 0], st.positions[:, 0])
+        mean, se = _mean_se(disp2)
+        assert abs(mean - _msd_exact(t, d, v0)) < 5 * se, (t, mean, _msd_exact(t, d, v0), se)
+    if plane:
+        np.testing.assert_allclose(st.positions[:, 0, 2], 0.0, atol=1e-12)  # stays in the plane
+        np.testing.assert_allclose(st.orientations[:, 0, 2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(st.orientations, axis=-1), 1.0, atol=1e-14)
+
+
+@pytest.mark.parametrize("plane", [(0.0, 0.0, 1.0), None])
+def test_abp_in_harmonic_trap_stationary_moments(plane):
+    """<r.p> = v0/(kappa + (d-1) D_r), <r^2> = d D_t/kappa + v0^2/(kappa(kappa + (d-1) D_r)), kappa = mu k."""
+    d = 2 if plane else 3
+    v0, k = 1.5, 0.9  # kappa = mu_T k = 1.2, D_r = 1
+    kappa = MU_T * k
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.HarmonicTraps(k), plane=plane)
+    st = init(np.zeros((1, 3)), [[0.0, 1.0, 0.0]], realizations=20_000, seed=5)
+    step(st, int(12 / min(kappa, DR_) / st.dt))  # many relaxation times
+    r = st.positions[:, 0]
+    p = st.orientations[:, 0]
+    rp, se_rp = _mean_se(np.einsum("ma,ma->m", r, p))
+    r2, se_r2 = _mean_se(np.einsum("ma,ma->m", r, r))
+    bias = 0.02  # Euler-Maruyama O(kappa dt) relative bias is ~ 1e-3 here; allow 2 %
+    want_rp = v0 / (kappa + (d - 1) * DR_)
+    want_r2 = d * DT_ / kappa + v0**2 / (kappa * (kappa + (d - 1) * DR_))
+    assert abs(rp - want_rp) < 5 * se_rp + bias * want_rp
+    assert abs(r2 - want_r2) < 5 * se_r2 + bias * want_r2
+
+
+def test_passive_boltzmann_in_trap_and_under_gravity():
+    k = 3.0
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=5e-3, fields=F.HarmonicTraps(k, centres=[[1.0, -2.0, 0.5]]))
+    st = init(np.zeros((1, 3)), [[0, 0, 1.0]], realizations=20_000, seed=2)
+    step(st, int(10 / (MU_T * k) / st.dt))
+    x = st.positions[:, 0] - [1.0, -2.0, 0.5]
+    for a in range(3):
+        mean, se = _mean_se(x[:, a] ** 2)
+        assert abs(mean - KT / k) < 5 * se + 0.01 * KT / k
+    # gravity above a soft wall: rho(z) ~ exp(-U(z)/kT), U = w z + (k_w/2) z^2 for z < 0
+    w, kw = 2.0, 100.0
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=1e-3, fields=F.Gravity(w) + F.HarmonicWall(kw))
+    st = init(np.zeros((1, 3)), [[0, 0, 1.0]], realizations=40_000, seed=3)
+    step(st, 5000)  # 20 relaxation times (kT/w)^2/D_t
+    z = st.positions[:, 0, 2]
+    edges = np.linspace(-0.3, 2.5, 29)
+    hist, _ = np.histogram(z, edges)
+    zz = np.linspace(-1, 8, 200001)
+    u = w * zz + 0.5 * kw * np.clip(-zz, 0, None) ** 2
+    boltz = np.exp(-u / KT)
+    cdf = np.concatenate([[0], np.cumsum(0.5 * (boltz[1:] + boltz[:-1]) * np.diff(zz))])
+    prob = np.diff(np.interp(edges, zz, cdf)) / cdf[-1]
+    expected = prob * len(z)
+    assert np.all(np.abs(hist - expected) < 5 * np.sqrt(expected) + 0.03 * expected)
+
+
+def test_one_step_noise_covariance():
+    dt = 1e-2
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=dt)
+    st = init(np.zeros((1, 3)), [[0, 0, 1.0]], realizations=200_000, seed=9)
+    step(st, 1)
+    cov = np.cov(st.positions[:, 0].T)
+    se = 2 * KT * MU_T * dt * np.sqrt(2 / 200_000)
+    np.testing.assert_allclose(cov, 2 * KT * MU_T * dt * np.eye(3), atol=5 * se)
+
+
+def test_result_does_not_depend_on_thread_count():
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=1e-3, vs=1.0, fields=F.HarmonicTraps(2.0))
+    out = []
+    for threads in (1, numba.config.NUMBA_NUM_THREADS):
+        numba.set_num_threads(threads)
+        st = init(np.zeros((3, 3)), np.tile([1.0, 0, 0], (3, 1)), realizations=64, seed=123)
+        step(st, 200)
+        out.append(st.positions.copy())
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    np.testing.assert_array_equal(out[0], out[1])
+    # and a realization's stream depends only on (seed, index): the first 10 alone give the same
+    st = init(np.zeros((3, 3)), np.tile([1.0, 0, 0], (3, 1)), realizations=10, seed=123)
+    step(st, 200)
+    np.testing.assert_array_equal(st.positions, out[0][:10])
+
+
+def test_bad_input_and_failures():
+    with pytest.raises(ValueError, match="too large for the trap"):
+        make_ideal_integrator(FLUID, kT=KT, dt=1.0, fields=F.HarmonicTraps(100.0))[0](np.zeros((1, 3)), [[0, 0, 1.0]])
+    with pytest.raises(ValueError, match="kT must be finite"):
+        make_ideal_integrator(FLUID, kT=-1.0, dt=1e-3)
+    with pytest.raises(ValueError, match="dt must be a positive"):
+        make_ideal_integrator(FLUID, kT=1.0, dt=0.0)
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=1e-3, plane=(0, 0, 1))
+    with pytest.raises(ValueError, match="lie in the plane"):
+        init(np.zeros((1, 3)), [[0, 0, 1.0]])
+    with pytest.raises(ValueError, match="positions must be finite"):
+        init([[0, np.nan, 0]], [[1.0, 0, 0]])
+    with pytest.raises(ValueError, match="not a one-body field"):
+        make_ideal_integrator(FLUID, kT=KT, dt=1e-3, fields=F.WCA(1.0, 2.0))[0](np.zeros((1, 3)), [[1.0, 0, 0]])
+    # a huge self-propulsion makes a step longer than max_jump: the run stops with a readable state
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=1e-3, vs=1e4)
+    st = init(np.zeros((2, 3)), [[1.0, 0, 0]] * 2, realizations=3, seed=1)
+    with pytest.raises(SimulationError, match=r"displacement larger than max_jump = 1 at step 0 .*particle 0"):
+        step(st, 10)
+    assert np.all(np.isfinite(err_state_positions(st)))
+
+
+def err_state_positions(state):
+    return state.positions
