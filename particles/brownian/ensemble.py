@@ -1,0 +1,102 @@
+"""Ensembles of independent realizations with checkpoint and resume.
+
+The compiled ideal path runs all M realizations in one parallel kernel; each realization owns a
+random stream derived from (seed, index) (:mod:`.rng`), so results do not depend on the number of
+threads, and a run that is stopped and resumed from its checkpoint ends in exactly the state of an
+uninterrupted run. Checkpoints are HDF5 files written atomically (temporary file + rename), so a run
+killed while writing leaves the previous checkpoint intact.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import pathlib
+
+import numpy as np
+
+from .integrators import EnsembleState, make_ideal_integrator
+
+__all__ = ["EnsembleResult", "run_ideal_ensemble", "write_checkpoint", "read_checkpoint"]
+
+
+@dataclasses.dataclass
+class EnsembleResult:
+    """Final state, sample times (S,) and samples of positions/orientations (S, M, N, 3)."""
+
+    state: EnsembleState
+    times: np.ndarray
+    positions: np.ndarray
+    orientations: np.ndarray
+
+
+def write_checkpoint(path, state: EnsembleState, params: dict, times, positions, orientations) -> None:
+    import h5py
+
+    path = pathlib.Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with h5py.File(tmp, "w") as f:
+        f["positions"] = state.positions
+        f["orientations"] = state.orientations
+        f["rng"] = state.rng
+        f["sample_times"] = np.asarray(times, float)
+        f["sample_positions"] = np.asarray(positions, float).reshape((-1,) + state.positions.shape)
+        f["sample_orientations"] = np.asarray(orientations, float).reshape((-1,) + state.positions.shape)
+        f.attrs["step"] = state.step
+        f.attrs["dt"] = state.dt
+        f.attrs["params"] = json.dumps(params, default=float)
+    os.replace(tmp, path)
+
+
+def read_checkpoint(path):
+    """``(state, params, times, sample_positions, sample_orientations)`` of a checkpoint file."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        state = EnsembleState(f["positions"][()], f["orientations"][()], f["rng"][()], int(f.attrs["step"]),
+                              float(f.attrs["dt"]))
+        return (state, json.loads(f.attrs["params"]), list(f["sample_times"][()]), list(f["sample_positions"][()]),
+                list(f["sample_orientations"][()]))
+
+
+def run_ideal_ensemble(fluid, *, positions, orientations, realizations: int, n_steps: int, kT: float, dt: float,
+                       seed=0, vs: float = 0.0, ws: float = 0.0, fields=None, plane=None, sample_every: int | None = None,
+                       checkpoint=None, checkpoint_every: int | None = None, resume: bool = True) -> EnsembleResult:
+    """Run (or resume) M realizations of the ideal path for ``n_steps`` steps in total.
+
+    Samples (positions, orientations) every ``sample_every`` steps (and at the end); writes a
+    checkpoint every ``checkpoint_every`` steps and at the end when ``checkpoint`` is a path; with
+    ``resume`` an existing checkpoint of the same parameters is continued (different parameters raise
+    ValueError rather than mixing runs).
+    """
+    params = dict(kT=float(kT), dt=float(dt), vs=float(vs), ws=float(ws), realizations=int(realizations),
+                  seed=None if seed is None else int(seed), plane=None if plane is None else list(map(float, plane)),
+                  fields=repr(fields), radius=float(fluid.radius), mu_t=float(fluid.mu_t), mu_r=float(fluid.mu_r))
+    init, step = make_ideal_integrator(fluid, kT=kT, dt=dt, vs=vs, ws=ws, fields=fields, plane=plane)
+    times, spos, sori = [], [], []
+    state = None
+    if checkpoint is not None and resume and pathlib.Path(checkpoint).exists():
+        state, old, times, spos, sori = read_checkpoint(checkpoint)
+        if old != params:
+            diff = sorted(k for k in set(old) | set(params) if old.get(k) != params.get(k))
+            raise ValueError(f"checkpoint {checkpoint} was written with different parameters {diff}; "
+                             "use another file or resume=False")
+    if state is None:
+        state = init(positions, orientations, realizations=realizations, seed=seed)
+    every = [e for e in (sample_every, checkpoint_every if checkpoint is not None else None) if e]
+    while state.step < n_steps:
+        chunk = n_steps - state.step
+        for e in every:
+            chunk = min(chunk, e - state.step % e)
+        step(state, chunk)
+        if sample_every and (state.step % sample_every == 0 or state.step == n_steps):
+            times.append(state.time)
+            spos.append(state.positions.copy())
+            sori.append(state.orientations.copy())
+        if checkpoint is not None and ((checkpoint_every and state.step % checkpoint_every == 0)
+                                       or state.step == n_steps):
+            write_checkpoint(checkpoint, state, params, times, spos, sori)
+    shape = (0,) + state.positions.shape
+    return EnsembleResult(state, np.asarray(times), np.asarray(spos).reshape((-1,) + shape[1:]) if spos else
+                          np.zeros(shape), np.asarray(sori).reshape((-1,) + shape[1:]) if sori else np.zeros(shape))
