@@ -12,7 +12,7 @@ import json
 
 import numpy as np
 
-__all__ = ["coordinates", "density", "moments", "mean_square_displacement", "pair_correlation", "save", "load"]
+__all__ = ["coordinates", "density", "edges_from_grid", "moments", "mean_square_displacement", "pair_correlation", "save", "load"]
 
 
 def _plane_basis(normal):
@@ -49,6 +49,15 @@ def coordinates(positions, orientations, names, plane=(0.0, 0.0, 1.0)):
         else:
             raise ValueError(f"unknown coordinate {name!r}; valid: ['x', 'y', 'z', 'r', 'theta', 'cos']")
     return np.stack(out, axis=-1)
+
+
+def edges_from_grid(grid) -> list[np.ndarray]:
+    """Bin edges of the cells of a py-pde Cartesian grid (one array per axis), so that particle
+    densities land on exactly the cells of a continuum solution."""
+    bounds = getattr(grid, "axes_bounds", None)
+    if bounds is None:
+        raise ValueError(f"grid must be a py-pde grid with axes_bounds, got {type(grid).__name__}")
+    return [np.linspace(lo, hi, n + 1) for (lo, hi), n in zip(bounds, grid.shape)]
 
 
 def density(positions, orientations, edges, names=("x", "y", "theta"), plane=(0.0, 0.0, 1.0)):

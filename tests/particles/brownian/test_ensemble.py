@@ -68,3 +68,21 @@ def test_hdf5_round_trip(tmp_path):
     arrays, params = est.load(tmp_path / "r.h5", "moments")
     np.testing.assert_array_equal(arrays["x2"], np.arange(3.0))
     assert params == {"k": 1.5}
+
+
+def test_density_on_a_py_pde_grid(rng):
+    import pde
+
+    grid = pde.CartesianGrid([(-2, 2), (0, 2 * np.pi)], [8, 6], periodic=[False, True])
+    edges = est.edges_from_grid(grid)
+    np.testing.assert_allclose(edges[0], np.linspace(-2, 2, 9))
+    np.testing.assert_allclose(np.diff(edges[1]), grid.discretization[1])
+    m = 3000
+    th = rng.uniform(0, 2 * np.pi, size=(m, 1))
+    ori = np.stack([np.cos(th), np.sin(th), 0 * th], -1)
+    pos = np.zeros((m, 1, 3))
+    pos[..., 0] = rng.uniform(-2, 2, size=(m, 1))
+    c1, se = est.density(pos, ori, edges, names=("x", "theta"))
+    assert c1.shape == grid.shape
+    assert np.all(np.abs(c1 - 1 / (4 * 2 * np.pi)) < 5 * se)
+    assert (c1 * np.prod(grid.discretization)).sum() == pytest.approx(1.0)  # all particles binned
