@@ -140,3 +140,60 @@ def test_bad_input_and_failures():
 
 def err_state_positions(state):
     return state.positions
+
+
+@pytest.mark.parametrize("plane", [(0.0, 0.0, 1.0), None])
+def test_trap_fourth_moment(plane):
+    """<x^4> of a trapped ABP against the closed moment hierarchy (particles.brownian.exact)."""
+    from particles.brownian.exact import trap_moments
+
+    d = 2 if plane else 3
+    v0, k = 2.5, 0.9
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.HarmonicTraps(k), plane=plane)
+    st = init(np.zeros((1, 3)), [[0.0, 1.0, 0.0]], realizations=30_000, seed=21)
+    step(st, 6000)
+    want = trap_moments(d, DT_, DR_, v0, MU_T * k)
+    x = st.positions[:, 0, :2]  # in-plane components (isotropic)
+    x4 = np.concatenate([x[:, 0] ** 4, x[:, 1] ** 4])
+    # the two components of one particle are correlated: SE from per-realization means
+    per = 0.5 * (x[:, 0] ** 4 + x[:, 1] ** 4)
+    mean, se = _mean_se(per)
+    assert abs(mean - want["x4"]) < 5 * se + 0.02 * want["x4"]
+    assert x4.mean() == pytest.approx(mean)
+    # the measurement resolves the non-Gaussian value: the Gaussian 3 <x^2>^2 is excluded
+    assert abs(mean - 3 * want["x2"] ** 2) > 5 * se
+
+
+def test_sedimentation_tail_2d():
+    """ABPs sedimenting onto a wall in the vertical xz-plane: decay length of the exponential tail and
+    its polar order <p_z> against the exact Mathieu condition (particles.brownian.exact). Start from the
+    predicted profile so that only fast modes have to relax."""
+    from particles.brownian.exact import sedimentation_decay
+
+    v0, w = 2.0, 0.75
+    vsed = MU_T * w
+    tail = sedimentation_decay(2, DT_, DR_, v0, vsed)
+    lam = tail.decay_length
+    m = 30_000
+    rng = np.random.default_rng(8)
+    th = rng.uniform(0, 2 * np.pi, m)
+    ori = np.stack([np.sin(th), np.zeros(m), np.cos(th)], 1)[:, None, :]
+    pos = np.zeros((m, 1, 3))
+    pos[:, 0, 2] = rng.exponential(lam, m)
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.Gravity(w) + F.HarmonicWall(50.0),
+                                       plane=(0.0, 1.0, 0.0))
+    st = init(pos, ori, seed=4)
+    step(st, 15000)
+    z = st.positions[:, 0, 2]
+    edges = np.linspace(1.5 * lam, 5 * lam, 15)
+    counts, _ = np.histogram(z, edges)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    wts = counts.astype(float)  # weighted least squares of log counts, var(log n) = 1/n
+    a = np.vstack([np.ones_like(mid), mid]).T
+    cov = np.linalg.inv(a.T @ (wts[:, None] * a))
+    slope = (cov @ a.T @ (wts * np.log(counts)))[1]
+    se_slope = np.sqrt(cov[1, 1])
+    assert abs(-1 / slope - lam) < 5 * se_slope * lam**2 + 0.03 * lam
+    sel = z > 1.5 * lam
+    pz = st.orientations[sel, 0, 2]
+    assert abs(pz.mean() - tail.polar_order) < 5 * pz.std() / np.sqrt(sel.sum()) + 0.01
