@@ -148,7 +148,7 @@ def test_trap_fourth_moment(plane):
     from particles.brownian.exact import trap_moments
 
     d = 2 if plane else 3
-    v0, k = 2.5, 0.9
+    v0, k = 6.0, 0.9  # strongly non-Gaussian: excess kurtosis -0.49 (3D), -0.96 (2D)
     init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.HarmonicTraps(k), plane=plane)
     st = init(np.zeros((1, 3)), [[0.0, 1.0, 0.0]], realizations=30_000, seed=21)
     step(st, 6000)
