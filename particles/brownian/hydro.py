@@ -1,0 +1,181 @@
+"""Brownian dynamics with hydrodynamic interactions (eq. `mobility-formulation`), Ermak-McCammon.
+
+Per step, for each realization (positions R, orientations p of N spheres):
+
+``X(t+dt) = X + [U(X) + kT div(mu)] dt + sqrt(2 kT dt) mu^(1/2) xi``,  ``X = (R, rotation angles)``,
+
+where ``U = (V, Omega)`` is the deterministic rigid-body motion of the geometry (mobilities times body
+forces and torques, plus the propulsion tensors times the slip modes, which follow the orientations:
+``SlipModes.uniaxial(p, ...)``), the Brownian part has covariance ``2 kT dt mu`` (Cholesky or Lanczos,
+:mod:`.noise`), and ``p`` is advanced by an exact rotation. The ``kT div(mu)`` drift is zero for the
+unbounded RPY mobility (divergence-free, including its overlap form) and needed for position-dependent
+mobilities (walls): ``drift="analytic"`` takes a callable, ``drift="rfd"`` uses random finite differences
+``(kT/delta) [mu(R + delta W/2) - mu(R - delta W/2)] . W`` (Delong, Usabiaga, Donev, JCP 143, 144107 (2015)),
+unbiased in the mean.
+
+Realizations get independent ``numpy.random.Generator`` streams spawned from one SeedSequence, so a
+realization's trajectory depends only on (seed, its index).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .. import _validate as _v
+from ..modes import SlipModes
+from .integrators import SimulationError
+from .noise import make_noise, mobility_operator
+
+__all__ = ["HydroState", "make_hydrodynamic_integrator"]
+
+
+@dataclasses.dataclass
+class HydroState:
+    """positions, orientations ((M, N, 3) ndarray); rngs: one Generator per realization; step; dt."""
+
+    positions: np.ndarray
+    orientations: np.ndarray
+    rngs: list
+    step: int
+    dt: float
+
+    @property
+    def time(self) -> float:
+        return self.step * self.dt
+
+
+def _rotate(p, t):
+    """Rodrigues rotation of unit vectors p (N, 3) by rotation vectors t (N, 3)."""
+    th = np.linalg.norm(t, axis=1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = np.where(th > 0, t / th, 0.0)
+    c, s = np.cos(th), np.sin(th)
+    q = p * c + np.cross(k, p) * s + k * np.einsum("na,na->n", k, p)[:, None] * (1 - c)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, slip: dict | None = None,
+                                 noise="cholesky", tol: float = 1e-3, plane=None, drift: str = "none",
+                                 divergence=None, rfd_delta: float = 1e-4, max_jump: float | None = None):
+    """Factory ``init, step`` for Brownian dynamics with full hydrodynamic interactions.
+
+    Args:
+        fluid: geometry with ``radius``, ``rigid_body_motion(pos, forces, torques, modes)``,
+            ``mobility_matrix(pos)`` and ``apply_mobility(pos, forces, torques)`` (e.g. :class:`particles.Unbounded`).
+        kT: thermal energy >= 0 [energy]; dt: time step > 0 [time].
+        fields: body forces/torques (:mod:`.forces`), evaluated per realization.
+        slip: uniaxial amplitudes for :meth:`particles.SlipModes.uniaxial` (``vs``, ``ws``, ``V2s``, ...).
+        noise: ``"cholesky"``, ``"lanczos"`` (matrix-free, tolerance ``tol``) or a callable
+            ``(positions, xi) -> mu^(1/2) xi`` (6N,) supplied with a custom mobility.
+        plane: unit normal of the plane of motion (monolayer), or None for 3D.
+        drift: ``"none"``, ``"analytic"`` (then ``divergence(positions) -> (6N,)`` gives ``div mu``) or
+            ``"rfd"`` (random finite differences with step ``rfd_delta * radius``).
+        max_jump: largest displacement per step before the run stops (default: the radius).
+    """
+    kT = float(kT)
+    if not np.isfinite(kT) or kT < 0:
+        raise ValueError(f"kT must be finite and >= 0, got {kT!r}")
+    dt = _v.positive_scalar(dt, "dt")
+    b = float(fluid.radius)
+    slip = dict(slip or {})
+    if drift not in ("none", "analytic", "rfd"):
+        raise ValueError(f"drift must be one of ['none', 'analytic', 'rfd'], got {drift!r}")
+    if drift == "analytic" and not callable(divergence):
+        raise ValueError("drift='analytic' needs divergence=callable(positions) -> (6N,) div(mu)")
+    if callable(noise):
+        sqrt_mobility = noise
+        sampler = None
+    else:
+        sqrt_mobility = None
+        sampler = make_noise(noise, kT=max(kT, 1e-300), dt=dt, tol=tol) if kT > 0 else None
+    normal = None if plane is None else _v.array(plane, "plane", (3,))
+    if normal is not None:
+        normal = normal / np.linalg.norm(normal)
+    max_jump = b if max_jump is None else _v.positive_scalar(max_jump, "max_jump")
+    stiff = 0.0 if fields is None else float(fields.stiffness)
+    if np.isfinite(stiff) and stiff * fluid.mu_t * dt >= 0.5:
+        raise ValueError(f"dt = {dt:g} is too large for the fields: mu_T * stiffness * dt = "
+                         f"{stiff * fluid.mu_t * dt:.3g} must be < 0.5 (dt < {0.5 / (stiff * fluid.mu_t):.3g})")
+    wca = [f for f in getattr(fields, "parts", [fields]) if type(f).__name__ == "WCA"]
+
+    def init(positions, orientations, *, realizations: int | None = None, seed=None) -> HydroState:
+        pos = np.asarray(positions, dtype=float)
+        ori = np.asarray(orientations, dtype=float)
+        if pos.ndim == 2:
+            pos = np.broadcast_to(pos, (1 if realizations is None else int(realizations),) + pos.shape)
+        if ori.ndim == 2:
+            ori = np.broadcast_to(ori, pos.shape)
+        pos = _v.array(pos, "positions", (None, None, 3)).copy()
+        ori = _v.array(ori, "orientations", pos.shape).copy()
+        ori /= np.linalg.norm(ori, axis=-1, keepdims=True)
+        for w in wca:
+            for m, p in enumerate(pos):
+                d = w.min_distance(p)
+                if d < 0.8 * w.r_min:
+                    raise ValueError(f"overlapping start: realization {m} has two particles at distance {d:.3g} "
+                                     f"< 0.8 r_min = {0.8 * w.r_min:.3g} of the WCA repulsion")
+        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        rngs = [np.random.default_rng(s) for s in ss.spawn(pos.shape[0])]
+        return HydroState(pos, ori, rngs, 0, dt)
+
+    def _velocity(pos, ori):
+        n = pos.shape[0]
+        F = T = None
+        if fields is not None:
+            F, T = fields.forces_torques(pos, ori)
+        modes = SlipModes.uniaxial(ori, radius=b, **slip) if slip else None
+        V, W = fluid.rigid_body_motion(pos, forces=F, torques=T, modes=modes)
+        return np.concatenate([V.ravel(), W.ravel()]), n
+
+    def _one_step(pos, ori, rng):
+        u, n = _velocity(pos, ori)
+        dx = u * dt
+        if kT > 0:
+            xi = rng.standard_normal(6 * n)
+            if sqrt_mobility is not None:
+                dx += np.sqrt(2 * kT * dt) * sqrt_mobility(pos, xi)
+            elif sampler.kind == "cholesky":
+                dx += sampler(fluid.mobility_matrix(pos), xi)
+            else:
+                dx += sampler(mobility_operator(fluid, pos), xi)
+            if drift == "analytic":
+                dx += kT * dt * np.asarray(divergence(pos), dtype=float)
+            elif drift == "rfd":
+                w = rng.standard_normal(6 * n)
+                delta = rfd_delta * b
+                shift = 0.5 * delta * w[: 3 * n].reshape(n, 3)
+                fw, tw = w[: 3 * n].reshape(n, 3), w[3 * n:].reshape(n, 3)
+                vp, wp = fluid.apply_mobility(pos + shift, forces=fw, torques=tw)
+                vm, wm = fluid.apply_mobility(pos - shift, forces=fw, torques=tw)
+                dx += kT * dt / delta * np.concatenate([(vp - vm).ravel(), (wp - wm).ravel()])
+        dr = dx[: 3 * n].reshape(n, 3)
+        dth = dx[3 * n:].reshape(n, 3)
+        if normal is not None:
+            dr = dr - np.outer(dr @ normal, normal)
+            dth = np.outer(dth @ normal, normal)
+        return dr, dth
+
+    def step(state: HydroState, n_steps: int) -> HydroState:
+        """Advance all realizations by ``n_steps``; on failure nothing of the failing step is applied."""
+        for _ in range(int(n_steps)):
+            moves = []
+            for m in range(state.positions.shape[0]):
+                dr, dth = _one_step(state.positions[m], state.orientations[m], state.rngs[m])
+                jump = np.linalg.norm(dr, axis=1)
+                bad = np.flatnonzero(~(jump <= max_jump))
+                if len(bad):
+                    i = int(bad[0])
+                    what = "NaN in the displacement" if not np.isfinite(jump[i]) else \
+                        f"displacement {jump[i]:.3g} larger than max_jump = {max_jump:g}"
+                    raise SimulationError(f"{what} at step {state.step}, particle {i}, realization {m}; "
+                                          "reduce dt or check the forces", state)
+                moves.append((dr, dth))
+            for m, (dr, dth) in enumerate(moves):
+                state.positions[m] += dr
+                state.orientations[m] = _rotate(state.orientations[m], dth)
+            state.step += 1
+        return state
+
+    return init, step
