@@ -104,15 +104,11 @@ _ZX, _ZR = _ziggurat_tables()
 _ZIG_R = 3.442619855899
 
 
-@jit(inline="always")
-def normal(s):
-    """One standard normal variate: ziggurat method (Marsaglia & Tsang 2000, Doornik's ZIGNOR variant,
-    128 layers; value and layer from independent bits of one 64-bit output)."""
+@jit
+def _normal_slow(s, u, i):
+    """The rare branches of the ziggurat (about 1.2 % of draws): tail, wedges, and redraws."""
     zx, zr = _ZX, _ZR
     while True:
-        bits = next_uint64(s)
-        u = 2.0 * ((bits >> np.uint64(11)) * (1.0 / 9007199254740992.0)) - 1.0
-        i = int(bits & np.uint64(127))
         if abs(u) < zr[i]:
             return u * zx[i]
         if i == 0:  # the tail beyond R
@@ -126,3 +122,19 @@ def normal(s):
         f1 = math.exp(-0.5 * (zx[i + 1] * zx[i + 1] - x * x))
         if f1 + uniform(s) * (f0 - f1) < 1.0:
             return x
+        bits = next_uint64(s)
+        u = 2.0 * ((bits >> np.uint64(11)) * (1.0 / 9007199254740992.0)) - 1.0
+        i = int(bits & np.uint64(127))
+
+
+@jit(inline="always")
+def normal(s):
+    """One standard normal variate: ziggurat method (Marsaglia & Tsang 2000, Doornik's ZIGNOR variant,
+    128 layers; value and layer from independent bits of one 64-bit output). The common rectangle
+    branch is inlined; the rest is a call (keeps compile time small)."""
+    bits = next_uint64(s)
+    u = 2.0 * ((bits >> np.uint64(11)) * (1.0 / 9007199254740992.0)) - 1.0
+    i = int(bits & np.uint64(127))
+    if abs(u) < _ZR[i]:
+        return u * _ZX[i]
+    return _normal_slow(s, u, i)
