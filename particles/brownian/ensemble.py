@@ -18,7 +18,7 @@ import numpy as np
 
 from .integrators import EnsembleState, make_ideal_integrator
 
-__all__ = ["EnsembleResult", "run_ideal_ensemble", "write_checkpoint", "read_checkpoint"]
+__all__ = ["EnsembleResult", "run_ideal_ensemble", "run_hydro_ensemble", "write_checkpoint", "read_checkpoint"]
 
 
 @dataclasses.dataclass
@@ -31,15 +31,29 @@ class EnsembleResult:
     orientations: np.ndarray
 
 
-def write_checkpoint(path, state: EnsembleState, params: dict, times, positions, orientations) -> None:
+def _state_arrays(state) -> dict:
+    """Arrays and attributes that define an ideal (EnsembleState) or hydrodynamic (HydroState) state."""
+    out = {"positions": state.positions, "orientations": state.orientations}
+    if isinstance(state, EnsembleState):
+        out["rng"] = state.rng
+    else:
+        out["rng_states"] = json.dumps([g.bit_generator.state for g in state.rngs])
+        out["rng_kind"] = type(state.rngs[0].bit_generator).__name__ if state.rngs else "PCG64"
+    return out
+
+
+def write_checkpoint(path, state, params: dict, times, positions, orientations) -> None:
+    """Write the state, the samples so far and the parameters atomically (temporary file + rename)."""
     import h5py
 
     path = pathlib.Path(path)
     tmp = path.with_name(path.name + ".tmp")
     with h5py.File(tmp, "w") as f:
-        f["positions"] = state.positions
-        f["orientations"] = state.orientations
-        f["rng"] = state.rng
+        for k, v in _state_arrays(state).items():
+            if isinstance(v, str):
+                f.attrs[k] = v
+            else:
+                f[k] = v
         f["sample_times"] = np.asarray(times, float)
         f["sample_positions"] = np.asarray(positions, float).reshape((-1,) + state.positions.shape)
         f["sample_orientations"] = np.asarray(orientations, float).reshape((-1,) + state.positions.shape)
@@ -53,27 +67,27 @@ def read_checkpoint(path):
     """``(state, params, times, sample_positions, sample_orientations)`` of a checkpoint file."""
     import h5py
 
+    from .hydro import HydroState
+
     with h5py.File(path, "r") as f:
-        state = EnsembleState(f["positions"][()], f["orientations"][()], f["rng"][()], int(f.attrs["step"]),
-                              float(f.attrs["dt"]))
+        pos, ori = f["positions"][()], f["orientations"][()]
+        step, dt = int(f.attrs["step"]), float(f.attrs["dt"])
+        if "rng" in f:
+            state = EnsembleState(pos, ori, f["rng"][()], step, dt)
+        else:
+            kind = getattr(np.random, str(f.attrs["rng_kind"]))
+            rngs = []
+            for st in json.loads(f.attrs["rng_states"]):
+                bg = kind()
+                bg.state = st
+                rngs.append(np.random.Generator(bg))
+            state = HydroState(pos, ori, rngs, step, dt)
         return (state, json.loads(f.attrs["params"]), list(f["sample_times"][()]), list(f["sample_positions"][()]),
                 list(f["sample_orientations"][()]))
 
 
-def run_ideal_ensemble(fluid, *, positions, orientations, realizations: int, n_steps: int, kT: float, dt: float,
-                       seed=0, vs: float = 0.0, ws: float = 0.0, fields=None, plane=None, sample_every: int | None = None,
-                       checkpoint=None, checkpoint_every: int | None = None, resume: bool = True) -> EnsembleResult:
-    """Run (or resume) M realizations of the ideal path for ``n_steps`` steps in total.
-
-    Samples (positions, orientations) every ``sample_every`` steps (and at the end); writes a
-    checkpoint every ``checkpoint_every`` steps and at the end when ``checkpoint`` is a path; with
-    ``resume`` an existing checkpoint of the same parameters is continued (different parameters raise
-    ValueError rather than mixing runs).
-    """
-    params = dict(kT=float(kT), dt=float(dt), vs=float(vs), ws=float(ws), realizations=int(realizations),
-                  seed=None if seed is None else int(seed), plane=None if plane is None else list(map(float, plane)),
-                  fields=repr(fields), radius=float(fluid.radius), mu_t=float(fluid.mu_t), mu_r=float(fluid.mu_r))
-    init, step = make_ideal_integrator(fluid, kT=kT, dt=dt, vs=vs, ws=ws, fields=fields, plane=plane)
+def _run(init, step, params, *, positions, orientations, realizations, seed, n_steps, sample_every, checkpoint,
+         checkpoint_every, resume) -> EnsembleResult:
     times, spos, sori = [], [], []
     state = None
     if checkpoint is not None and resume and pathlib.Path(checkpoint).exists():
@@ -97,6 +111,48 @@ def run_ideal_ensemble(fluid, *, positions, orientations, realizations: int, n_s
         if checkpoint is not None and ((checkpoint_every and state.step % checkpoint_every == 0)
                                        or state.step == n_steps):
             write_checkpoint(checkpoint, state, params, times, spos, sori)
-    shape = (0,) + state.positions.shape
-    return EnsembleResult(state, np.asarray(times), np.asarray(spos).reshape((-1,) + shape[1:]) if spos else
-                          np.zeros(shape), np.asarray(sori).reshape((-1,) + shape[1:]) if sori else np.zeros(shape))
+    shape = state.positions.shape
+    return EnsembleResult(state, np.asarray(times), np.asarray(spos).reshape((-1,) + shape),
+                          np.asarray(sori).reshape((-1,) + shape))
+
+
+def _common_params(fluid, kT, dt, realizations, seed, fields):
+    return dict(kT=float(kT), dt=float(dt), realizations=int(realizations), seed=None if seed is None else int(seed),
+                fields=repr(fields), radius=float(fluid.radius), mu_t=float(fluid.mu_t), mu_r=float(fluid.mu_r),
+                fluid=repr(fluid))
+
+
+def run_ideal_ensemble(fluid, *, positions, orientations, realizations: int, n_steps: int, kT: float, dt: float,
+                       seed=0, vs: float = 0.0, ws: float = 0.0, fields=None, plane=None, sample_every: int | None = None,
+                       checkpoint=None, checkpoint_every: int | None = None, resume: bool = True) -> EnsembleResult:
+    """Run (or resume) M realizations of the compiled ideal path for ``n_steps`` steps in total.
+
+    Samples (positions, orientations) every ``sample_every`` steps (and at the end); writes a
+    checkpoint every ``checkpoint_every`` steps and at the end when ``checkpoint`` is a path; with
+    ``resume`` an existing checkpoint of the same parameters is continued (different parameters raise
+    ValueError rather than mixing runs).
+    """
+    params = _common_params(fluid, kT, dt, realizations, seed, fields)
+    params.update(vs=float(vs), ws=float(ws), plane=None if plane is None else list(map(float, plane)))
+    init, step = make_ideal_integrator(fluid, kT=kT, dt=dt, vs=vs, ws=ws, fields=fields, plane=plane)
+    return _run(init, step, params, positions=positions, orientations=orientations, realizations=realizations,
+                seed=seed, n_steps=n_steps, sample_every=sample_every, checkpoint=checkpoint,
+                checkpoint_every=checkpoint_every, resume=resume)
+
+
+def run_hydro_ensemble(fluid, *, positions, orientations, realizations: int, n_steps: int, kT: float, dt: float,
+                       seed=0, fields=None, slip: dict | None = None, noise: str = "cholesky", tol: float = 1e-3,
+                       plane=None, sample_every: int | None = None, checkpoint=None, checkpoint_every: int | None = None,
+                       resume: bool = True) -> EnsembleResult:
+    """Run (or resume) M realizations with full hydrodynamic interactions (:mod:`.hydro`); each
+    realization has its own Generator spawned from ``SeedSequence(seed)``; checkpoints store their states."""
+    from .hydro import make_hydrodynamic_integrator
+
+    params = _common_params(fluid, kT, dt, realizations, seed, fields)
+    params.update(slip={k: float(v) for k, v in (slip or {}).items()}, noise=str(noise), tol=float(tol),
+                  plane=None if plane is None else list(map(float, plane)))
+    init, step = make_hydrodynamic_integrator(fluid, kT=kT, dt=dt, fields=fields, slip=slip, noise=noise, tol=tol,
+                                              plane=plane)
+    return _run(init, step, params, positions=positions, orientations=orientations, realizations=realizations,
+                seed=seed, n_steps=n_steps, sample_every=sample_every, checkpoint=checkpoint,
+                checkpoint_every=checkpoint_every, resume=resume)

@@ -6,7 +6,7 @@ import pytest
 import particles
 from particles.brownian import estimators as est
 from particles.brownian import forces as F
-from particles.brownian.ensemble import read_checkpoint, run_ideal_ensemble
+from particles.brownian.ensemble import read_checkpoint, run_hydro_ensemble, run_ideal_ensemble
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
 KW = dict(positions=np.zeros((2, 3)), orientations=[[1.0, 0, 0], [0, 1.0, 0]], realizations=50, kT=1.0, dt=1e-3,
@@ -86,3 +86,14 @@ def test_density_on_a_py_pde_grid(rng):
     assert c1.shape == grid.shape
     assert np.all(np.abs(c1 - 1 / (4 * 2 * np.pi)) < 5 * se)
     assert (c1 * np.prod(grid.discretization)).sum() == pytest.approx(1.0)  # all particles binned
+
+
+def test_hydro_resume_equals_uninterrupted(tmp_path):
+    kw = dict(positions=np.array([[0.0, 0, 0], [3.0, 0, 0]]), orientations=[[1.0, 0, 0], [0, 1.0, 0]], realizations=2,
+              kT=1.0, dt=1e-3, seed=5, fields=F.HarmonicTraps(1.0, [[0.0, 0, 0], [3.0, 0, 0]]), slip=dict(vs=1.0, V2s=0.5))
+    full = run_hydro_ensemble(FLUID, n_steps=40, **kw)
+    ck = tmp_path / "hydro.h5"
+    run_hydro_ensemble(FLUID, n_steps=25, checkpoint=ck, checkpoint_every=10, **kw)
+    done = run_hydro_ensemble(FLUID, n_steps=40, checkpoint=ck, **kw)
+    np.testing.assert_array_equal(done.state.positions, full.state.positions)
+    np.testing.assert_array_equal(done.state.orientations, full.state.orientations)
