@@ -36,3 +36,15 @@ def test_flow_example_writes_its_results(tmp_path):
     line = [s for s in summary.splitlines() if s.startswith("contractile")][0]
     pole, eq = (float(line.split(k)[1].split(",")[0]) for k in ("pole ", "equator "))
     assert eq > pole
+
+
+def test_readme_python_examples_run():
+    """Every ```python block of the README runs (in order, sharing a namespace)."""
+    text = (ROOT / "README.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    assert len(blocks) >= 2
+    ns: dict = {}
+    for code in blocks:
+        exec(compile(code, "README.md", "exec"), ns)  # noqa: S102 - our own documentation
+    r2, se = ns["bd"].estimators.moments(ns["state"].positions, ns["state"].orientations)["r2"]
+    assert abs(r2 - 19 / 6) < 5 * se  # the README's claim: exact 3.1667
