@@ -54,6 +54,12 @@ def test_moments_msd_and_pair_correlation_of_ideal_gas(rng):
     assert np.all(np.abs(g - 1) < 5 / np.sqrt(expected))  # Poisson error of the counts
     g_open = est.pair_correlation(pos, edges)  # normalised by a shuffled copy: two Poisson errors
     assert np.all(np.abs(g_open - 1) < 5 * np.sqrt(2 / expected))
+    ori = rng.normal(size=(m, n, 3))
+    ori /= np.linalg.norm(ori, axis=-1, keepdims=True)
+    cos_edges = np.linspace(-1, 1, 5)
+    g2 = est.pair_correlation(pos, edges, box=box, orientations=ori, cos_edges=cos_edges)
+    assert g2.shape == (8, 4)
+    assert np.all(np.abs(g2 - 1) < 5 / np.sqrt(expected[:, None] / 4))  # random orientations: flat in cos
     gauss = rng.normal(size=(4000, 1, 3)) * 0.7
     mo = est.moments(gauss, np.tile([0, 0, 1.0], (4000, 1, 1)))
     np.testing.assert_allclose(mo["x2"][0], 0.49, atol=5 * mo["x2"][1].max())
