@@ -133,7 +133,8 @@ def mean_square_displacement(trajectory, origin_index: int = 0):
 
 
 def pair_correlation(positions, r_edges, box: float | None = None, orientations=None, cos_edges=None, dim: int = 3):
-    """Radial pair correlation g(r) (and orientation-resolved g(r, cos) with cos = p_i . r_ij/r) of an
+    """Radial pair correlation g(r) (and orientation-resolved g(r, cos), cos = p_i . (R_j - R_i)/r the angle
+    between a particle's orientation and the direction to its neighbour) of an
     ensemble in a periodic cube of side ``box`` (minimum image; ideal gas gives g = 1) or, for
     ``box=None``, normalised by the pair counts of the same ensemble with particles shuffled between
     realizations (any confinement; ideal gas gives g = 1 too). ``dim = 2`` for monolayers (area shells).
@@ -154,7 +155,7 @@ def pair_correlation(positions, r_edges, box: float | None = None, orientations=
         ori = np.asarray(orientations, float)
         with np.errstate(invalid="ignore", divide="ignore"):
             c = np.einsum("mia,mija->mij", ori, -d) / r
-        return np.histogram2d(rr, c[:, iu], [r_edges, cos_edges])[0]
+        return np.histogram2d(rr.ravel(), c[:, iu].ravel(), [r_edges, cos_edges])[0]
 
     h = counts(pos)
     if box is not None:
