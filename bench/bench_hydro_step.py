@@ -20,11 +20,7 @@ from particles.brownian.hydro import make_hydrodynamic_integrator
 
 def configuration(n, phi=0.1, seed=0):
     rng = np.random.default_rng(seed)
-    side = (n * 4 / 3 * np.pi / phi) ** (1 / 3)
-    m = int(np.ceil(n ** (1 / 3)))
-    grid = np.stack(np.meshgrid(*(np.arange(m),) * 3, indexing="ij"), -1).reshape(-1, 3)[:n]
-    s = side / m
-    pos = (grid + 0.5) * s + rng.uniform(-1, 1, size=(n, 3)) * max(0.0, s / 2 - 1.05)
+    pos = particles.configurations.jittered_lattice(n, phi, rng=rng)
     ori = rng.normal(size=(n, 3))
     return pos, ori / np.linalg.norm(ori, axis=1, keepdims=True)
 

@@ -21,23 +21,14 @@ import numba
 import numpy as np
 
 import particles
+from particles import configurations
 from particles.brownian.noise import cholesky_factor, cholesky_noise, lanczos_sqrt, mobility_operator
 
 B, ETA, PHI, TOL = 1.0, 1.0 / 6.0, 0.1, 1e-3
 
 
 def random_sequential(n, phi=PHI, seed=0, b=B):
-    """n spheres with centre distances > 2b, placed one by one uniformly in a cube of volume n v_s / phi."""
-    rng = np.random.default_rng(seed)
-    side = (n * 4.0 / 3.0 * np.pi * b**3 / phi) ** (1.0 / 3.0)
-    pos = np.empty((n, 3))
-    k = 0
-    while k < n:
-        p = rng.uniform(0.0, side, size=3)
-        if k == 0 or np.min(np.sum((pos[:k] - p) ** 2, axis=1)) > (2.0 * b) ** 2:
-            pos[k] = p
-            k += 1
-    return pos
+    return configurations.random_sequential(n, phi, radius=b, rng=seed)
 
 
 def best_time(fn, reps):

@@ -37,11 +37,7 @@ PYSTOKES_METHODS = [("mobilityTT", "F"), ("mobilityTR", "T"), ("propulsionT2s", 
 def configuration(n, phi=0.05, seed=0):
     """Non-overlapping random positions (volume fraction phi), forces, torques, uniaxial modes."""
     rng = np.random.default_rng(seed)
-    side = (n * 4.0 / 3.0 * np.pi * B**3 / phi) ** (1 / 3)
-    m = int(np.ceil(n ** (1 / 3)))
-    grid = np.stack(np.meshgrid(*(np.arange(m),) * 3, indexing="ij"), -1).reshape(-1, 3)[:n]
-    spacing = side / m
-    pos = (grid + 0.5) * spacing + rng.uniform(-1, 1, size=(n, 3)) * max(0.0, spacing / 2 - 1.05 * B)
+    pos = particles.configurations.jittered_lattice(n, phi, radius=B, rng=rng)
     modes = particles.SlipModes.uniaxial(rng.normal(size=(n, 3)), vs=1.0, ws=0.3, V2s=1.0, V3t=1.0, V3a=1.0,
                                          V3s=1.0, V4a=1.0, radius=B)
     return pos, rng.normal(size=(n, 3)), rng.normal(size=(n, 3)), modes

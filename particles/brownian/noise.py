@@ -29,6 +29,8 @@ from typing import Callable
 import numpy as np
 import scipy.linalg
 
+from .._validate import positive_scalar as _positive
+
 __all__ = [
     "CholeskyFactor",
     "LanczosInfo",
@@ -51,16 +53,6 @@ _SYMMETRY_RTOL = 1e-10
 
 
 # --------------------------------------------------------------------------- validation helpers
-def _positive(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a positive finite number (0 < {name} < inf), got {value!r}")
-    return v
-
-
 def _positive_int(value, name: str) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
         raise ValueError(f"{name} must be a positive integer, got {value!r}")

@@ -5,7 +5,7 @@ N = 1024, non-convergence and bad input."""
 import numpy as np
 import pytest
 
-from particles import Unbounded
+from particles import Unbounded, configurations
 from particles.brownian.noise import (
     NOISE_KINDS,
     CholeskyFactor,
@@ -21,17 +21,7 @@ FLUID = Unbounded(radius=B, viscosity=ETA)
 
 
 def random_sequential(n, phi, rng, b=B):
-    """n non-overlapping spheres (centre distance > 2b) placed one by one, uniformly in a cube of
-    volume n (4/3) pi b^3 / phi."""
-    side = (n * 4.0 / 3.0 * np.pi * b**3 / phi) ** (1.0 / 3.0)
-    pos = np.empty((n, 3))
-    k = 0
-    while k < n:
-        p = rng.uniform(0.0, side, size=3)
-        if k == 0 or np.min(np.sum((pos[:k] - p) ** 2, axis=1)) > (2.0 * b) ** 2:
-            pos[k] = p
-            k += 1
-    return pos
+    return configurations.random_sequential(n, phi, radius=b, rng=rng)
 
 
 def exact_sqrt(M):
