@@ -1,0 +1,250 @@
+"""One-body Smoluchowski equation of 2D active Brownian particles on a py-pde grid (x, y, theta).
+
+The L11 part of eq. `one-particle-density` for spheres moving in a plane with orientation
+``p = (cos theta, sin theta)``:
+
+.. math::
+    \\partial_t c = -\\nabla \\cdot [(v_0 p + \\mu_T F) c - D_T \\nabla c]
+                    - \\partial_\\theta [(\\omega + \\mu_R T) c - D_R \\partial_\\theta c],
+
+``D_T = kT mu_T``, ``D_R = kT mu_R`` with the one-body mobilities of the geometry (``particles``),
+``F = -k (r - r_0) + F_0`` (harmonic trap plus constant force), ``T`` a constant torque, ``omega`` the
+self-rotation rate. theta is periodic; x and y are periodic or closed by no-flux walls.
+
+Discretisation: conservative finite volumes on the cells of the grid. Face fluxes
+``Phi = u c_face - D (c_R - c_L)/h`` with the face velocity evaluated exactly at the face, ``c_face`` by
+first-order upwinding (``scheme="upwind"``, positivity-preserving, order 1) or the face average
+(``scheme="central"``, order 2, for cell Peclet numbers |u| h/(2D) < 1); no-flux walls have zero
+face flux. The total mass changes only by round-off. The operator is linear: it is assembled once as a
+sparse matrix (the numpy reference and the direct steady-state solver) and evaluated by a fused numba
+kernel (the compiled right-hand side used by py-pde's solvers).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pde
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numba import prange
+
+from particles._jit import jit
+
+__all__ = ["ABP2D", "make_grid"]
+
+
+def make_grid(x_bounds, y_bounds, shape, periodic=(False, False)) -> pde.CartesianGrid:
+    """Grid over (x, y, theta in [0, 2 pi)); ``shape = (nx, ny, ntheta)``; theta is always periodic."""
+    if len(shape) != 3 or min(shape) < 3:
+        raise ValueError(f"shape must be (nx, ny, ntheta) with every entry >= 3, got {shape}")
+    return pde.CartesianGrid([tuple(x_bounds), tuple(y_bounds), (0.0, 2 * np.pi)], list(shape),
+                             periodic=[bool(periodic[0]), bool(periodic[1]), True])
+
+
+def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque):
+    """Face-normal velocities along x (nx+1, ny, nt), y (nx, ny+1, nt), theta (nx, ny, nt+1)."""
+    (x0, x1), (y0, y1), _ = grid.axes_bounds
+    nx, ny, nt = grid.shape
+    hx, hy, ht = grid.discretization
+    xc, yc, tc = grid.axes_coords
+    xf = x0 + hx * np.arange(nx + 1)
+    yf = y0 + hy * np.arange(ny + 1)
+    tf = ht * np.arange(nt + 1)
+    ux = v0 * np.cos(tc)[None, None, :] + mu_t * (force[0] - k * (xf - centre[0]))[:, None, None]
+    ux = np.broadcast_to(ux, (nx + 1, ny, nt)).copy()
+    uy = v0 * np.sin(tc)[None, None, :] + mu_t * (force[1] - k * (yf - centre[1]))[None, :, None]
+    uy = np.broadcast_to(uy, (nx, ny + 1, nt)).copy()
+    ut = np.full((nx, ny, nt + 1), omega + mu_r * torque)
+    del tf, xc, yc
+    return ux, uy, ut
+
+
+@jit(inline="always")
+def _flux(u, cl, cr, d, h, central):
+    if central:
+        a = 0.5 * u * (cl + cr)
+    else:
+        a = (u if u > 0 else 0.0) * cl + (u if u < 0 else 0.0) * cr
+    return a - d * (cr - cl) / h
+
+
+@jit(parallel=True)
+def _rhs_kernel(c, ux, uy, ut, dt_, dr_, hx, hy, ht, px, py, central, out):
+    nx, ny, nt = c.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nt):
+                ci = c[i, j, k]
+                # x faces i (left) and i + 1 (right)
+                fl = 0.0
+                fr = 0.0
+                if i > 0 or px:
+                    fl = _flux(ux[i, j, k], c[(i - 1) % nx, j, k], ci, dt_, hx, central)
+                if i < nx - 1 or px:
+                    fr = _flux(ux[i + 1, j, k], ci, c[(i + 1) % nx, j, k], dt_, hx, central)
+                acc = -(fr - fl) / hx
+                fl = 0.0
+                fr = 0.0
+                if j > 0 or py:
+                    fl = _flux(uy[i, j, k], c[i, (j - 1) % ny, k], ci, dt_, hy, central)
+                if j < ny - 1 or py:
+                    fr = _flux(uy[i, j + 1, k], ci, c[i, (j + 1) % ny, k], dt_, hy, central)
+                acc -= (fr - fl) / hy
+                fl = _flux(ut[i, j, k], c[i, j, (k - 1) % nt], ci, dr_, ht, central)
+                fr = _flux(ut[i, j, k + 1], ci, c[i, j, (k + 1) % nt], dr_, ht, central)
+                acc -= (fr - fl) / ht
+                out[i, j, k] = acc
+
+
+class ABP2D(pde.PDEBase):
+    """2D active Brownian particles, ``c(x, y, theta, t)`` (module docstring for the equation).
+
+    Args:
+        fluid: geometry with ``mu_t``, ``mu_r`` (e.g. :class:`particles.Unbounded`).
+        kT: thermal energy > 0. v0: self-propulsion speed. omega: self-rotation rate.
+        trap_stiffness: k >= 0 of the harmonic trap about ``trap_centre``; force: constant (F_x, F_y);
+        torque: constant torque about z.
+        scheme: ``"upwind"`` or ``"central"`` (see module docstring).
+    """
+
+    check_implementation = False  # compared explicitly in the tests
+
+    def __init__(self, fluid, *, kT: float, v0: float = 0.0, omega: float = 0.0, trap_stiffness: float = 0.0,
+                 trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, scheme: str = "upwind"):
+        super().__init__()
+        kT = float(kT)
+        if not np.isfinite(kT) or kT <= 0:
+            raise ValueError(f"kT must be a positive finite number, got {kT!r}")
+        if scheme not in ("upwind", "central"):
+            raise ValueError(f"scheme must be 'upwind' or 'central', got {scheme!r}")
+        if trap_stiffness < 0:
+            raise ValueError(f"trap_stiffness must be >= 0, got {trap_stiffness!r}")
+        self.mu_t, self.mu_r = float(fluid.mu_t), float(fluid.mu_r)
+        self.kT, self.v0, self.omega = kT, float(v0), float(omega)
+        self.D_t, self.D_r = kT * self.mu_t, kT * self.mu_r
+        self.k = float(trap_stiffness)
+        self.centre = np.asarray(trap_centre, float)
+        self.force = np.asarray(force, float)
+        self.torque = float(torque)
+        self.scheme = scheme
+        self._cache: dict = {}
+
+    # ------------------------------------------------------------------ operator data
+    def _data(self, grid):
+        key = (id(grid), grid.shape, tuple(map(tuple, grid.axes_bounds)), tuple(grid.periodic))
+        if key not in self._cache:
+            self._cache.clear()
+            self._check_grid(grid)
+            if self.k > 0 and any(grid.periodic[:2]):
+                raise ValueError("a harmonic trap needs no-flux walls in x and y (periodic=(False, False))")
+            u = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force, self.omega,
+                                 self.torque)
+            self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]))
+        return self._cache[key]
+
+    @staticmethod
+    def _check_grid(grid):
+        if not isinstance(grid, pde.CartesianGrid) or grid.num_axes != 3:
+            raise ValueError("grid must be a 3-axis pde.CartesianGrid over (x, y, theta); use smolu.abp2d.make_grid")
+        (t0, t1) = grid.axes_bounds[2]
+        if not (grid.periodic[2] and abs(t0) < 1e-12 and abs(t1 - 2 * np.pi) < 1e-12):
+            raise ValueError("the third axis must be theta in [0, 2 pi) and periodic")
+
+    def stable_dt(self, grid) -> float:
+        """Largest explicit-Euler step that keeps the upwind scheme positive: ``dt sum_a (|u_a|/h_a + 2 D_a/h_a^2) <= 1``."""
+        (ux, uy, ut), (hx, hy, ht), _ = self._data(grid)
+        rate = (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht
+                + 2 * self.D_t / hx**2 + 2 * self.D_t / hy**2 + 2 * self.D_r / ht**2)
+        return 1.0 / rate
+
+    def matrix(self, grid) -> sp.csr_matrix:
+        """The linear operator as a sparse matrix on the flattened cell values (C order)."""
+        (ux, uy, ut), (hx, hy, ht), (px, py) = self._data(grid)
+        nx, ny, nt = grid.shape
+        idx = np.arange(nx * ny * nt).reshape(nx, ny, nt)
+        rows, cols, vals = [], [], []
+        central = self.scheme == "central"
+        for axis, u, h, d, periodic in ((0, ux, hx, self.D_t, px), (1, uy, hy, self.D_t, py), (2, ut, ht, self.D_r, True)):
+            n = grid.shape[axis]
+            faces = np.arange(n) if periodic else np.arange(1, n)  # face f between cells f-1 and f
+            left = np.take(idx, (faces - 1) % n, axis=axis)
+            right = np.take(idx, faces, axis=axis)
+            uf = np.take(u, faces, axis=axis)
+            if central:
+                al, ar = 0.5 * uf, 0.5 * uf
+            else:
+                al, ar = np.maximum(uf, 0.0), np.minimum(uf, 0.0)
+            al, ar = al + d / h, ar - d / h  # flux = al c_L + ar c_R
+            for cell, sign in ((left, -1.0 / h), (right, 1.0 / h)):
+                rows += [cell.ravel(), cell.ravel()]
+                cols += [left.ravel(), right.ravel()]
+                vals += [sign * al.ravel(), sign * ar.ravel()]
+        m = nx * ny * nt
+        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, m))
+
+    # ------------------------------------------------------------------ py-pde interface
+    def evolution_rate(self, state, t: float = 0):
+        """numpy reference: sparse matrix times the state."""
+        out = state.copy()
+        out.data = (self.matrix(state.grid) @ state.data.ravel()).reshape(state.data.shape)
+        return out
+
+    def make_evolution_rate(self, state, backend):
+        """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel)."""
+        (ux, uy, ut), (hx, hy, ht), (px, py) = self._data(state.grid)
+        dt_, dr_ = self.D_t, self.D_r
+        central = self.scheme == "central"
+
+        def rhs(data, t=0.0):
+            out = np.empty_like(data)
+            _rhs_kernel(data, ux, uy, ut, dt_, dr_, hx, hy, ht, px, py, central, out)
+            return out
+
+        return rhs
+
+    # ------------------------------------------------------------------ solvers
+    def validate_initial(self, state) -> None:
+        data = state.data
+        if not np.all(np.isfinite(data)):
+            raise ValueError("initial density must be finite")
+        if np.any(data < 0):
+            raise ValueError(f"initial density must be non-negative; min is {data.min():.3g}")
+
+    def evolve(self, state, t_range: float, dt: float, tracker=None):
+        """Explicit Euler steps with the compiled right-hand side; refuses ``dt > stable_dt``."""
+        self.validate_initial(state)
+        bound = self.stable_dt(state.grid)
+        if dt > bound:
+            raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound {bound:.4g} of this grid and PDE")
+        return self.solve(state, t_range=t_range, dt=dt, solver="euler", backend="numba", adaptive=False,
+                          tracker=tracker)
+
+    def steady_state(self, grid, mass: float = 1.0) -> pde.ScalarField:
+        """Direct sparse solve of ``L c = 0`` with total mass ``mass`` (one row replaced by the constraint)."""
+        a = self.matrix(grid).tolil()
+        vol = float(np.prod(grid.discretization))
+        a[0, :] = vol
+        b = np.zeros(a.shape[0])
+        b[0] = mass
+        c = spla.spsolve(a.tocsc(), b)
+        return pde.ScalarField(grid, c.reshape(grid.shape))
+
+    # ------------------------------------------------------------------ observables
+    @staticmethod
+    def moments(field, centre=(0.0, 0.0)) -> dict:
+        """Mass and moments of a density field: ``mass``, ``x2``, ``y2``, ``r2``, ``x4``, ``r_dot_p``, ``polar``."""
+        grid = field.grid
+        x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
+        x = x - centre[0]
+        y = y - centre[1]
+        w = field.data * np.prod(grid.discretization)
+        mass = w.sum()
+        px, py = np.cos(th), np.sin(th)
+        avg = lambda q: float((w * q).sum() / mass)  # noqa: E731
+        return {"mass": float(mass), "x2": avg(x**2), "y2": avg(y**2), "r2": avg(x**2 + y**2), "x4": avg(x**4),
+                "r_dot_p": avg(x * px + y * py), "polar": (avg(px), avg(py))}
+
+    @property
+    def expressions(self):
+        return {"c": "Smoluchowski equation of 2D active Brownian particles (see smolu.abp2d)"}
+

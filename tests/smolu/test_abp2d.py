@@ -1,0 +1,87 @@
+"""2D ABP Smoluchowski solver: compiled RHS = sparse reference, conservation, exact stationary moments."""
+
+import numpy as np
+import pde
+import pytest
+
+import particles
+from particles.brownian.exact import trap_moments
+from smolu.abp2d import ABP2D, make_grid
+
+FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, mu_T = 4/3
+
+
+@pytest.mark.parametrize("scheme", ["upwind", "central"])
+@pytest.mark.parametrize("periodic", [(False, False), (True, True), (True, False)])
+def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, periodic, rng):
+    grid = make_grid((-3, 3), (-2, 2), (10, 8, 12), periodic=periodic)
+    k = 0.0 if any(periodic) else 0.7
+    eq = ABP2D(FLUID, kT=0.8, v0=1.3, omega=0.4, trap_stiffness=k, force=(0.2, -0.1), torque=0.3, scheme=scheme)
+    state = pde.ScalarField(grid, rng.uniform(0.1, 1.0, size=grid.shape))
+    ref = eq.evolution_rate(state).data
+    rhs = eq.make_evolution_rate(state, backend=None)(state.data, 0.0)
+    np.testing.assert_allclose(rhs, ref, atol=1e-12 * np.abs(ref).max())
+    assert abs(rhs.sum()) < 1e-12 * np.abs(rhs).sum()  # conservative: the fluxes cancel in the sum
+
+
+def test_mass_conserved_over_many_steps(rng):
+    grid = make_grid((-4, 4), (-4, 4), (16, 16, 12))
+    eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=1.0)
+    state = pde.ScalarField(grid, rng.uniform(0.0, 1.0, size=grid.shape))
+    m0 = state.data.sum()
+    dt = 0.9 * eq.stable_dt(grid)
+    out = eq.evolve(state, t_range=10_000 * dt, dt=dt)
+    assert abs(out.data.sum() - m0) < 1e-12 * m0
+    assert out.data.min() >= 0  # upwind below the bound keeps c non-negative
+
+
+def test_stationary_moments_in_trap_converge_to_exact():
+    """ABP in a harmonic trap: <r^2> and <r.p> of the direct steady state against the closed hierarchy.
+    The error falls as h^2 (central scheme): halving h divides it by 4 (3.5..4.5 accepted), and the
+    Richardson extrapolation (4 m_h/2 - m_h)/3 agrees with the exact value to 0.3 %."""
+    v0, k = 1.0, 0.75
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, trap_stiffness=k, scheme="central")
+    want = trap_moments(2, FLUID.mu_t, FLUID.mu_r, v0, FLUID.mu_t * k)
+    got = []
+    for n in (12, 24):
+        grid = make_grid((-7, 7), (-7, 7), (n, n, n))
+        mo = ABP2D.moments(eq.steady_state(grid))
+        assert mo["mass"] == pytest.approx(1.0, rel=1e-12)
+        got.append(mo)
+    for key in ("r2", "r_dot_p"):
+        e1, e2 = abs(got[0][key] - want[key]), abs(got[1][key] - want[key])
+        assert 3.5 < e1 / e2 < 4.5, (key, e1, e2)
+        extrapolated = (4 * got[1][key] - got[0][key]) / 3
+        assert extrapolated == pytest.approx(want[key], rel=3e-3)
+
+
+def test_passive_steady_state_is_boltzmann():
+    """<x^2> = kT/k, second order in h (Richardson extrapolation to 1e-4)."""
+    k = 2.0
+    eq = ABP2D(FLUID, kT=1.0, trap_stiffness=k, scheme="central")
+    x2 = [ABP2D.moments(eq.steady_state(make_grid((-4, 4), (-4, 4), (n, n, 3))))["x2"] for n in (20, 40)]
+    assert abs(x2[1] - 0.5) < abs(x2[0] - 0.5) / 3.5
+    assert (4 * x2[1] - x2[0]) / 3 == pytest.approx(1.0 / k, rel=1e-4)
+
+
+def test_bad_input():
+    grid = make_grid((-3, 3), (-3, 3), (8, 8, 8))
+    eq = ABP2D(FLUID, kT=1.0, v0=1.0, trap_stiffness=1.0)
+    state = pde.ScalarField(grid, 1.0)
+    with pytest.raises(ValueError, match="exceeds the explicit stability bound"):
+        eq.evolve(state, t_range=1.0, dt=10 * eq.stable_dt(grid))
+    bad = state.copy()
+    bad.data[0, 0, 0] = -1.0
+    with pytest.raises(ValueError, match="must be non-negative"):
+        eq.evolve(bad, t_range=1.0, dt=eq.stable_dt(grid))
+    bad.data[0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="must be finite"):
+        eq.evolve(bad, t_range=1.0, dt=eq.stable_dt(grid))
+    with pytest.raises(ValueError, match="needs no-flux walls"):
+        eq.stable_dt(make_grid((-3, 3), (-3, 3), (8, 8, 8), periodic=(True, True)))
+    with pytest.raises(ValueError, match="scheme must be"):
+        ABP2D(FLUID, kT=1.0, scheme="weno")
+    with pytest.raises(ValueError, match="kT must be a positive"):
+        ABP2D(FLUID, kT=0.0)
+    with pytest.raises(ValueError, match="shape must be"):
+        make_grid((-1, 1), (-1, 1), (8, 8))
