@@ -211,13 +211,15 @@ class ABP2D(pde.PDEBase):
             raise ValueError(f"initial density must be non-negative; min is {data.min():.3g}")
 
     def evolve(self, state, t_range: float, dt: float, tracker=None):
-        """Explicit Euler steps with the compiled right-hand side; refuses ``dt > stable_dt``."""
+        """Explicit Euler steps with the compiled right-hand side up to exactly ``t_range`` (the step is
+        shortened to ``t_range / ceil(t_range / dt)``); refuses ``dt > stable_dt``."""
         self.validate_initial(state)
         bound = self.stable_dt(state.grid)
         if dt > bound:
             raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound {bound:.4g} of this grid and PDE")
-        return self.solve(state, t_range=t_range, dt=dt, solver="euler", backend="numba", adaptive=False,
-                          tracker=tracker)
+        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
+        return self.solve(state, t_range=t_range, dt=t_range / n_steps, solver="euler", backend="numba",
+                          adaptive=False, tracker=tracker)
 
     def steady_state(self, grid, mass: float = 1.0) -> pde.ScalarField:
         """Direct sparse solve of ``L c = 0`` with total mass ``mass`` (one row replaced by the constraint)."""

@@ -85,3 +85,52 @@ def test_bad_input():
         ABP2D(FLUID, kT=0.0)
     with pytest.raises(ValueError, match="shape must be"):
         make_grid((-1, 1), (-1, 1), (8, 8))
+
+
+def test_free_abp_mean_square_displacement():
+    """MSD(t) from the time evolution of a narrow Gaussian with uniform orientations (walls 5 sigma away):
+    pure diffusion to 1e-5 relative, active part converging with the theta resolution (the discrete
+    angular Laplacian lowers D_R by h_theta^2/12)."""
+    from particles.brownian.exact import msd_free
+
+    t = 1.5
+
+    def msd_error(v0, nt):
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central")
+        grid = make_grid((-12, 12), (-12, 12), (40, 40, nt))
+        x, y, _ = np.meshgrid(*grid.axes_coords, indexing="ij")
+        c0 = pde.ScalarField(grid, np.exp(-(x**2 + y**2) / (2 * 0.7**2)))
+        out = eq.evolve(c0, t_range=t, dt=0.25 * eq.stable_dt(grid))
+        want = msd_free(t, 2, FLUID.mu_t, FLUID.mu_r, v0)
+        return (ABP2D.moments(out)["r2"] - ABP2D.moments(c0)["r2"] - want) / want
+
+    assert abs(msd_error(0.0, 12)) < 1e-5
+    errs = [abs(msd_error(1.0, nt)) for nt in (12, 24, 48)]
+    assert errs[0] > 3 * errs[1] > 9 * errs[2]
+    assert errs[2] < 1e-4
+
+
+def test_sedimentation_tail_decay_length_and_polar_order():
+    """ABPs under gravity above a wall (x periodic and uniform, y the height): the steady state's
+    exponential tail and its polar order <sin theta> against the exact Mathieu condition; second order
+    in the grid (Richardson extrapolation to 2e-4)."""
+    from particles.brownian.exact import sedimentation_decay
+
+    v0, w = 2.0, 0.75
+    tail = sedimentation_decay(2, FLUID.mu_t, FLUID.mu_r, v0, FLUID.mu_t * w)
+    lam = tail.decay_length
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, force=(0.0, -w), scheme="central")
+    got = []
+    for ny, nt in ((60, 16), (120, 32)):
+        grid = make_grid((0, 1), (0, 12 * lam), (3, ny, nt), periodic=(True, False))
+        c = eq.steady_state(grid).data.sum(axis=0)
+        y, th = grid.axes_coords[1], grid.axes_coords[2]
+        rho = c.sum(axis=1)
+        sel = (y > 3 * lam) & (y < 7 * lam)
+        decay = -1 / np.polyfit(y[sel], np.log(rho[sel]), 1)[0]
+        polar = float(((c @ np.sin(th)) / rho)[sel].mean())
+        got.append((decay, polar))
+    for k, want in enumerate((lam, tail.polar_order)):
+        e1, e2 = got[0][k] - want, got[1][k] - want
+        assert 3.5 < e1 / e2 < 4.5
+        assert (4 * got[1][k] - got[0][k]) / 3 == pytest.approx(want, rel=2e-4)
