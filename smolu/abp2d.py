@@ -222,13 +222,26 @@ class ABP2D(pde.PDEBase):
                           adaptive=False, tracker=tracker)
 
     def steady_state(self, grid, mass: float = 1.0) -> pde.ScalarField:
-        """Direct sparse solve of ``L c = 0`` with total mass ``mass`` (one row replaced by the constraint)."""
-        a = self.matrix(grid).tolil()
+        """Direct sparse solve of ``L c = 0`` normalised to total ``mass``.
+
+        The null vector is found with one cell value pinned (its row of L replaced by the identity, which
+        keeps the matrix sparse); the pinned cell is re-chosen at the maximum if it was nearly empty.
+        SuperLU with the ``MMD_AT_PLUS_A`` ordering (about 3x less fill than COLAMD on these grids).
+        """
+        a0 = self.matrix(grid).tolil()
         vol = float(np.prod(grid.discretization))
-        a[0, :] = vol
-        b = np.zeros(a.shape[0])
-        b[0] = mass
-        c = spla.spsolve(a.tocsc(), b)
+        j = int(np.ravel_multi_index(tuple(n // 2 for n in grid.shape), grid.shape))
+        for _ in range(2):
+            a = a0.copy()
+            a[j, :] = 0.0
+            a[j, j] = 1.0
+            b = np.zeros(a.shape[0])
+            b[j] = 1.0
+            c = spla.spsolve(a.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
+            if abs(c[j]) >= 1e-3 * np.abs(c).max():
+                break
+            j = int(np.argmax(np.abs(c)))
+        c *= mass / (c.sum() * vol)
         return pde.ScalarField(grid, c.reshape(grid.shape))
 
     # ------------------------------------------------------------------ observables
