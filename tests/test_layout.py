@@ -38,6 +38,19 @@ def test_flow_example_writes_its_results(tmp_path):
     assert eq > pole
 
 
+def test_main_job_example_runs_and_agrees(tmp_path):
+    script = ROOT / "examples" / "abp_trap_particles_vs_continuum.py"
+    out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--realizations", "20000"],
+                         capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "abp_trap_particles_vs_continuum.png").stat().st_size > 10_000
+    line = [s for s in (tmp_path / "abp_trap_particles_vs_continuum.txt").read_text().splitlines()
+            if s.startswith("c(x, y)")][0]
+    chi2 = float(line.split("chi2/dof = ")[1].split()[0])
+    cells = int(line.split("over ")[1].split()[0])
+    assert chi2 < 1 + 5 * (2 / cells) ** 0.5
+
+
 def test_readme_python_examples_run():
     """Every ```python block of the README runs (in order, sharing a namespace)."""
     text = (ROOT / "README.md").read_text()
