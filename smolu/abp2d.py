@@ -42,7 +42,8 @@ def make_grid(x_bounds, y_bounds, shape, periodic=(False, False)) -> pde.Cartesi
 
 
 def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque):
-    """Face-normal velocities along x (nx+1, ny, nt), y (nx, ny+1, nt), theta (nx, ny, nt+1)."""
+    """Face-normal velocities along x (nx+1, ny, nt), y (nx, ny+1, nt), theta (nx, ny, nt+1), and their
+    separable parts ``(ax (nx+1,), ay (ny+1,), ex (nt,), ey (nt,), ut)`` used by the compiled kernel."""
     (x0, x1), (y0, y1), _ = grid.axes_bounds
     nx, ny, nt = grid.shape
     hx, hy, ht = grid.discretization
@@ -55,45 +56,57 @@ def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque):
     uy = v0 * np.sin(tc)[None, None, :] + mu_t * (force[1] - k * (yf - centre[1]))[None, :, None]
     uy = np.broadcast_to(uy, (nx, ny + 1, nt)).copy()
     ut = np.full((nx, ny, nt + 1), omega + mu_r * torque)
+    parts = (mu_t * (force[0] - k * (xf - centre[0])), mu_t * (force[1] - k * (yf - centre[1])), v0 * np.cos(tc),
+             v0 * np.sin(tc), float(omega + mu_r * torque))
     del tf, xc, yc
-    return ux, uy, ut
+    return (ux, uy, ut), parts
 
 
 @jit(inline="always")
 def _flux(u, cl, cr, d, h, central):
+    """Face flux ``u c_face - D (c_R - c_L)/h`` (branch-free upwinding)."""
     if central:
         a = 0.5 * u * (cl + cr)
     else:
-        a = (u if u > 0 else 0.0) * cl + (u if u < 0 else 0.0) * cr
+        a = max(u, 0.0) * cl + min(u, 0.0) * cr
     return a - d * (cr - cl) / h
 
 
 @jit(parallel=True)
-def _rhs_kernel(c, ux, uy, ut, dt_, dr_, hx, hy, ht, px, py, central, out):
+def _rhs_kernel(c, ax, ay, ex, ey, ut, dt_, dr_, hx, hy, ht, px, py, central, out):
+    """Net face fluxes per cell. Face velocities are separable for these fields:
+    x faces ``ax[i] + ex[k]`` (``ax`` = mu_T F_x at the face, ``ex`` = v0 cos theta_k), y faces
+    ``ay[j] + ey[k]``, theta faces ``ut``. Walls: factor 0 on the boundary faces; periodic: wrap."""
     nx, ny, nt = c.shape
     for i in prange(nx):
+        il = i - 1 if i > 0 else nx - 1
+        ir = i + 1 if i < nx - 1 else 0
+        wl = 1.0 if (i > 0 or px) else 0.0
+        wr = 1.0 if (i < nx - 1 or px) else 0.0
         for j in range(ny):
-            for k in range(nt):
-                ci = c[i, j, k]
-                # x faces i (left) and i + 1 (right)
-                fl = 0.0
-                fr = 0.0
-                if i > 0 or px:
-                    fl = _flux(ux[i, j, k], c[(i - 1) % nx, j, k], ci, dt_, hx, central)
-                if i < nx - 1 or px:
-                    fr = _flux(ux[i + 1, j, k], ci, c[(i + 1) % nx, j, k], dt_, hx, central)
-                acc = -(fr - fl) / hx
-                fl = 0.0
-                fr = 0.0
-                if j > 0 or py:
-                    fl = _flux(uy[i, j, k], c[i, (j - 1) % ny, k], ci, dt_, hy, central)
-                if j < ny - 1 or py:
-                    fr = _flux(uy[i, j + 1, k], ci, c[i, (j + 1) % ny, k], dt_, hy, central)
-                acc -= (fr - fl) / hy
-                fl = _flux(ut[i, j, k], c[i, j, (k - 1) % nt], ci, dr_, ht, central)
-                fr = _flux(ut[i, j, k + 1], ci, c[i, j, (k + 1) % nt], dr_, ht, central)
-                acc -= (fr - fl) / ht
-                out[i, j, k] = acc
+            jl = j - 1 if j > 0 else ny - 1
+            jr = j + 1 if j < ny - 1 else 0
+            vl = 1.0 if (j > 0 or py) else 0.0
+            vr = 1.0 if (j < ny - 1 or py) else 0.0
+            # theta wraps: the end cells separately so that the inner loop has no index arithmetic
+            out[i, j, 0] = _cell(c, i, j, 0, il, ir, jl, jr, nt - 1, 1, wl, wr, vl, vr, ax, ay, ex, ey, ut, dt_, dr_,
+                                 hx, hy, ht, central)
+            for k in range(1, nt - 1):
+                out[i, j, k] = _cell(c, i, j, k, il, ir, jl, jr, k - 1, k + 1, wl, wr, vl, vr, ax, ay, ex, ey, ut, dt_,
+                                     dr_, hx, hy, ht, central)
+            out[i, j, nt - 1] = _cell(c, i, j, nt - 1, il, ir, jl, jr, nt - 2, 0, wl, wr, vl, vr, ax, ay, ex, ey, ut,
+                                      dt_, dr_, hx, hy, ht, central)
+
+
+@jit(inline="always")
+def _cell(c, i, j, k, il, ir, jl, jr, kl, kr, wl, wr, vl, vr, ax, ay, ex, ey, ut, dt_, dr_, hx, hy, ht, central):
+    ci = c[i, j, k]
+    acc = -(wr * _flux(ax[i + 1] + ex[k], ci, c[ir, j, k], dt_, hx, central)
+            - wl * _flux(ax[i] + ex[k], c[il, j, k], ci, dt_, hx, central)) / hx
+    acc -= (vr * _flux(ay[j + 1] + ey[k], ci, c[i, jr, k], dt_, hy, central)
+            - vl * _flux(ay[j] + ey[k], c[i, jl, k], ci, dt_, hy, central)) / hy
+    acc -= (_flux(ut, ci, c[i, j, kr], dr_, ht, central) - _flux(ut, c[i, j, kl], ci, dr_, ht, central)) / ht
+    return acc
 
 
 class ABP2D(pde.PDEBase):
@@ -137,9 +150,9 @@ class ABP2D(pde.PDEBase):
             self._check_grid(grid)
             if self.k > 0 and any(grid.periodic[:2]):
                 raise ValueError("a harmonic trap needs no-flux walls in x and y (periodic=(False, False))")
-            u = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force, self.omega,
-                                 self.torque)
-            self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]))
+            u, parts = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force,
+                                        self.omega, self.torque)
+            self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]), parts)
         return self._cache[key]
 
     @staticmethod
@@ -152,14 +165,14 @@ class ABP2D(pde.PDEBase):
 
     def stable_dt(self, grid) -> float:
         """Largest explicit-Euler step that keeps the upwind scheme positive: ``dt sum_a (|u_a|/h_a + 2 D_a/h_a^2) <= 1``."""
-        (ux, uy, ut), (hx, hy, ht), _ = self._data(grid)
+        (ux, uy, ut), (hx, hy, ht), _, _ = self._data(grid)
         rate = (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht
                 + 2 * self.D_t / hx**2 + 2 * self.D_t / hy**2 + 2 * self.D_r / ht**2)
         return 1.0 / rate
 
     def matrix(self, grid) -> sp.csr_matrix:
         """The linear operator as a sparse matrix on the flattened cell values (C order)."""
-        (ux, uy, ut), (hx, hy, ht), (px, py) = self._data(grid)
+        (ux, uy, ut), (hx, hy, ht), (px, py), _ = self._data(grid)
         nx, ny, nt = grid.shape
         idx = np.arange(nx * ny * nt).reshape(nx, ny, nt)
         rows, cols, vals = [], [], []
@@ -191,13 +204,13 @@ class ABP2D(pde.PDEBase):
 
     def make_evolution_rate(self, state, backend):
         """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel)."""
-        (ux, uy, ut), (hx, hy, ht), (px, py) = self._data(state.grid)
+        _, (hx, hy, ht), (px, py), (ax, ay, ex, ey, ut) = self._data(state.grid)
         dt_, dr_ = self.D_t, self.D_r
         central = self.scheme == "central"
 
         def rhs(data, t=0.0):
             out = np.empty_like(data)
-            _rhs_kernel(data, ux, uy, ut, dt_, dr_, hx, hy, ht, px, py, central, out)
+            _rhs_kernel(data, ax, ay, ex, ey, ut, dt_, dr_, hx, hy, ht, px, py, central, out)
             return out
 
         return rhs
