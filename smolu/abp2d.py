@@ -272,6 +272,22 @@ class ABP2D(pde.PDEBase):
         return {"mass": float(mass), "x2": avg(x**2), "y2": avg(y**2), "r2": avg(x**2 + y**2), "x4": avg(x**4),
                 "r_dot_p": avg(x * px + y * py), "polar": (avg(px), avg(py))}
 
+    def wall_pressure(self, field, side: str = "y_low") -> float:
+        """Mechanical pressure on a hard (no-flux) wall, ``P = kT rho(wall)`` [force/length]: the density at
+        contact, integrated over theta and averaged along the wall, extrapolated from the first two cells
+        (second order). ``side`` in ``x_low, x_high, y_low, y_high``."""
+        axes = {"x_low": (0, 0), "x_high": (0, -1), "y_low": (1, 0), "y_high": (1, -1)}
+        if side not in axes:
+            raise ValueError(f"side must be one of {sorted(axes)}, got {side!r}")
+        axis, end = axes[side]
+        if field.grid.periodic[axis]:
+            raise ValueError(f"the {side[0]} axis is periodic: there is no wall")
+        c = np.moveaxis(field.data, axis, 0)
+        c0, c1 = (c[0], c[1]) if end == 0 else (c[-1], c[-2])
+        contact = 1.5 * c0 - 0.5 * c1  # (..., theta)
+        ht = field.grid.discretization[2]
+        return float(self.kT * contact.sum(axis=-1).mean() * ht)
+
     @property
     def expressions(self):
         return {"c": "Smoluchowski equation of 2D active Brownian particles (see smolu.abp2d)"}

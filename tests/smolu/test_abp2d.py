@@ -134,3 +134,25 @@ def test_sedimentation_tail_decay_length_and_polar_order():
         e1, e2 = got[0][k] - want, got[1][k] - want
         assert 3.5 < e1 / e2 < 4.5
         assert (4 * got[1][k] - got[0][k]) / 3 == pytest.approx(want, rel=2e-4)
+
+
+def test_wall_pressure_sum_rule():
+    """Ideal ABPs between hard walls: P = rho_b (D_T + v0^2/(2 D_R))/mu_T (Solon et al., Nat. Phys. 11, 673
+    (2015), 2D), approached as the grid is refined (0.6 % -> 0.2 %); passive: P = kT rho_b."""
+    v0, length = 2.0, 30.0
+    errs = []
+    for ny, nt in ((120, 16), (240, 32)):
+        grid = make_grid((0, 1), (0, length), (3, ny, nt), periodic=(True, False))
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central")
+        c = eq.steady_state(grid)
+        rho_b = c.data[0, ny // 2].sum() * grid.discretization[2]
+        want = rho_b * (eq.D_t + v0**2 / (2 * eq.D_r)) / eq.mu_t
+        errs.append(abs(eq.wall_pressure(c, "y_low") / want - 1))
+        assert eq.wall_pressure(c, "y_high") == pytest.approx(eq.wall_pressure(c, "y_low"), rel=1e-10)
+    assert errs[1] < 3e-3 and errs[0] > 2 * errs[1]
+    passive = ABP2D(FLUID, kT=1.0, scheme="central")
+    grid = make_grid((0, 1), (0, length), (3, 60, 8), periodic=(True, False))
+    c = passive.steady_state(grid)
+    assert passive.wall_pressure(c) == pytest.approx(c.data[0, 30].sum() * grid.discretization[2], rel=1e-10)
+    with pytest.raises(ValueError, match="there is no wall"):
+        passive.wall_pressure(c, "x_low")
