@@ -1,9 +1,15 @@
 """One-body Smoluchowski equation of active colloids on py-pde grids.
 
-So far: :mod:`smolu.abp2d`, 2D active Brownian particles on (x, y, theta) (conservative finite volumes,
-compiled right-hand side, sparse steady states). Depends on :mod:`particles` (and later :mod:`closures`).
+* :mod:`smolu.abp2d`: 2D active Brownian particles on (x, y, theta), fused numba right-hand side;
+* :mod:`smolu.height3d`: 3D ABPs depending on height and cos(theta) (sedimentation, bottom heaviness);
+* :mod:`smolu.fv`: the conservative finite-volume operator both use;
+* :mod:`smolu.compare`: particle ensembles against continuum densities on the same cells.
+
+Depends on :mod:`particles` (and later :mod:`closures`).
 """
 
 from .abp2d import ABP2D, make_grid
+from .compare import compare_density
+from .height3d import ABPHeight3D, make_height_grid
 
-__all__ = ["ABP2D", "make_grid"]
+__all__ = ["ABP2D", "make_grid", "ABPHeight3D", "make_height_grid", "compare_density"]

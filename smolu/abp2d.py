@@ -30,6 +30,8 @@ from numba import prange
 
 from particles._jit import jit
 
+from .fv import flux_matrix
+
 __all__ = ["ABP2D", "make_grid"]
 
 
@@ -171,29 +173,10 @@ class ABP2D(pde.PDEBase):
         return 1.0 / rate
 
     def matrix(self, grid) -> sp.csr_matrix:
-        """The linear operator as a sparse matrix on the flattened cell values (C order)."""
+        """The linear operator as a sparse matrix on the flattened cell values (C order), :func:`smolu.fv.flux_matrix`."""
         (ux, uy, ut), (hx, hy, ht), (px, py), _ = self._data(grid)
-        nx, ny, nt = grid.shape
-        idx = np.arange(nx * ny * nt).reshape(nx, ny, nt)
-        rows, cols, vals = [], [], []
-        central = self.scheme == "central"
-        for axis, u, h, d, periodic in ((0, ux, hx, self.D_t, px), (1, uy, hy, self.D_t, py), (2, ut, ht, self.D_r, True)):
-            n = grid.shape[axis]
-            faces = np.arange(n) if periodic else np.arange(1, n)  # face f between cells f-1 and f
-            left = np.take(idx, (faces - 1) % n, axis=axis)
-            right = np.take(idx, faces, axis=axis)
-            uf = np.take(u, faces, axis=axis)
-            if central:
-                al, ar = 0.5 * uf, 0.5 * uf
-            else:
-                al, ar = np.maximum(uf, 0.0), np.minimum(uf, 0.0)
-            al, ar = al + d / h, ar - d / h  # flux = al c_L + ar c_R
-            for cell, sign in ((left, -1.0 / h), (right, 1.0 / h)):
-                rows += [cell.ravel(), cell.ravel()]
-                cols += [left.ravel(), right.ravel()]
-                vals += [sign * al.ravel(), sign * ar.ravel()]
-        m = nx * ny * nt
-        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, m))
+        return flux_matrix(grid.shape, (hx, hy, ht), (px, py, True), (ux, uy, ut), (self.D_t, self.D_t, self.D_r),
+                           self.scheme)
 
     # ------------------------------------------------------------------ py-pde interface
     def evolution_rate(self, state, t: float = 0):
