@@ -173,10 +173,14 @@ class ABP2D(pde.PDEBase):
         return 1.0 / rate
 
     def matrix(self, grid) -> sp.csr_matrix:
-        """The linear operator as a sparse matrix on the flattened cell values (C order), :func:`smolu.fv.flux_matrix`."""
+        """The linear operator as a sparse matrix on the flattened cell values (C order), :func:`smolu.fv.flux_matrix`
+        (cached per grid)."""
         (ux, uy, ut), (hx, hy, ht), (px, py), _ = self._data(grid)
-        return flux_matrix(grid.shape, (hx, hy, ht), (px, py, True), (ux, uy, ut), (self.D_t, self.D_t, self.D_r),
-                           self.scheme)
+        key = ("matrix", id(grid), grid.shape)
+        if key not in self._cache:
+            self._cache[key] = flux_matrix(grid.shape, (hx, hy, ht), (px, py, True), (ux, uy, ut),
+                                           (self.D_t, self.D_t, self.D_r), self.scheme)
+        return self._cache[key]
 
     # ------------------------------------------------------------------ py-pde interface
     def evolution_rate(self, state, t: float = 0):
@@ -216,6 +220,43 @@ class ABP2D(pde.PDEBase):
         n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
         return self.solve(state, t_range=t_range, dt=t_range / n_steps, solver="euler", backend="numba",
                           adaptive=False, tracker=tracker)
+
+    def evolve_adaptive(self, state, t_range: float, tolerance: float = 1e-4, tracker=None):
+        """Adaptive explicit Euler (py-pde's error-controlled stepping) on the sparse operator (numpy backend:
+        py-pde's compiled adaptive stepper recompiles on every call, ~15 s)."""
+        self.validate_initial(state)
+        return self.solve(state, t_range=t_range, dt=0.5 * self.stable_dt(state.grid), solver="euler",
+                          backend="numpy", adaptive=True, tolerance=tolerance, tracker=tracker)
+
+    def advection_dt(self, grid) -> float:
+        """Explicit bound of the advective part alone, ``dt sum_a |u_a|/h_a <= 1`` (IMEX step limit)."""
+        (ux, uy, ut), (hx, hy, ht), _, _ = self._data(grid)
+        return 1.0 / (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht + 1e-300)
+
+    def evolve_imex(self, state, t_range: float, dt: float):
+        """IMEX Euler for stiff diffusion: ``(I - dt L_D) c^(n+1) = c^n + dt L_A c^n`` with the diffusive part
+        implicit (sparse LU, factorised once) and the upwinded advective part explicit; both parts conserve
+        mass exactly, so does the step. Refuses ``dt`` above :meth:`advection_dt`."""
+        self.validate_initial(state)
+        grid = state.grid
+        bound = self.advection_dt(grid)
+        if dt > bound:
+            raise ValueError(f"dt = {dt:g} exceeds the advective stability bound {bound:.4g} of the IMEX step")
+        (ux, uy, ut), h, (px, py), _ = self._data(grid)
+        per = (px, py, True)
+        zeros = (0.0, 0.0, 0.0)
+        l_adv = flux_matrix(grid.shape, h, per, (ux, uy, ut), zeros, "upwind")
+        l_dif = flux_matrix(grid.shape, h, per, (np.zeros_like(ux), np.zeros_like(uy), np.zeros_like(ut)),
+                            (self.D_t, self.D_t, self.D_r), "central")
+        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
+        dt = t_range / n_steps
+        lu = spla.splu((sp.identity(l_dif.shape[0], format="csc") - dt * l_dif).tocsc(), permc_spec="MMD_AT_PLUS_A")
+        c = state.data.ravel().copy()
+        for _ in range(n_steps):
+            c = lu.solve(c + dt * (l_adv @ c))
+        out = state.copy()
+        out.data = c.reshape(grid.shape)
+        return out
 
     def steady_state(self, grid, mass: float = 1.0) -> pde.ScalarField:
         """Direct sparse solve of ``L c = 0`` normalised to total ``mass``.

@@ -156,3 +156,30 @@ def test_wall_pressure_sum_rule():
     assert passive.wall_pressure(c) == pytest.approx(c.data[0, 30].sum() * grid.discretization[2], rel=1e-10)
     with pytest.raises(ValueError, match="there is no wall"):
         passive.wall_pressure(c, "x_low")
+
+
+def test_imex_and_adaptive_stepping_match_fine_explicit_steps(rng):
+    """IMEX Euler at 8x the explicit (diffusion-limited) bound and adaptive explicit Euler agree with small
+    explicit steps to their first-order error; IMEX conserves mass to round-off."""
+    grid = make_grid((-5, 5), (-5, 5), (60, 60, 12))
+    eq = ABP2D(FLUID, kT=1.0, v0=0.5, trap_stiffness=0.2)
+    x, y, _ = np.meshgrid(*grid.axes_coords, indexing="ij")
+    c0 = pde.ScalarField(grid, np.exp(-(x**2 + y**2)))
+    ref = eq.evolve(c0, t_range=1.0, dt=0.2 * eq.stable_dt(grid)).data
+    dt = 8 * eq.stable_dt(grid)
+    assert dt < eq.advection_dt(grid)
+    errs = []
+    for step in (dt, dt / 2):
+        imex = eq.evolve_imex(c0, t_range=1.0, dt=step).data
+        assert abs(imex.sum() - c0.data.sum()) < 1e-12 * c0.data.sum()
+        errs.append(np.abs(imex - ref).max())
+    assert 1.6 < errs[0] / errs[1] < 2.4  # first order in dt
+    assert errs[0] < 0.05 * ref.max()
+    small = make_grid((-5, 5), (-5, 5), (20, 20, 8))  # adaptive Euler is error-controlled, hence slower
+    xs, ys, _ = np.meshgrid(*small.axes_coords, indexing="ij")
+    s0 = pde.ScalarField(small, np.exp(-(xs**2 + ys**2)))
+    ref_s = eq.evolve(s0, t_range=1.0, dt=0.2 * eq.stable_dt(small)).data
+    ad = eq.evolve_adaptive(s0, t_range=1.0, tolerance=1e-4).data
+    assert np.abs(ad - ref_s).max() < 0.01 * ref_s.max()
+    with pytest.raises(ValueError, match="advective stability bound"):
+        eq.evolve_imex(c0, t_range=1.0, dt=10 * eq.advection_dt(grid))
