@@ -22,6 +22,8 @@ kernel (the compiled right-hand side used by py-pde's solvers).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pde
 import scipy.sparse as sp
@@ -150,12 +152,31 @@ class ABP2D(pde.PDEBase):
         if key not in self._cache:
             self._cache.clear()
             self._check_grid(grid)
+            self._check_resolution(grid)
             if self.k > 0 and any(grid.periodic[:2]):
                 raise ValueError("a harmonic trap needs no-flux walls in x and y (periodic=(False, False))")
             u, parts = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force,
                                         self.omega, self.torque)
             self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]), parts)
         return self._cache[key]
+
+    def _check_resolution(self, grid):
+        """Warn when the grid cannot resolve the smallest length of the density, the larger of the
+        persistence length ``v0/D_R`` and the rotational diffusion length ``sqrt(D_T/D_R)``, or when the
+        central scheme's cell Peclet number exceeds 1 (it may oscillate)."""
+        if self.v0 == 0:
+            return
+        length = max(self.v0 / self.D_r, np.sqrt(self.D_t / self.D_r))
+        h = max(grid.discretization[:2])
+        if h > length:
+            warnings.warn(f"grid spacing h = {h:.3g} does not resolve the persistence length: max(v0/D_R, "
+                          f"sqrt(D_T/D_R)) = {length:.3g}; use h < {length:.3g}", stacklevel=3)
+        if self.scheme == "central" and self.v0 * h / (2 * self.D_t) > 1:
+            warnings.warn(f"cell Peclet number v0 h/(2 D_T) = {self.v0 * h / (2 * self.D_t):.3g} > 1: the central "
+                          "scheme may oscillate; refine the grid or use scheme='upwind'", stacklevel=3)
+        if grid.shape[2] < 8:
+            warnings.warn(f"ntheta = {grid.shape[2]} cannot resolve self-propulsion (use >= 8; the angular Laplacian "
+                          f"lowers D_R by h_theta^2/12 = {grid.discretization[2] ** 2 / 12:.2%})", stacklevel=3)
 
     @staticmethod
     def _check_grid(grid):

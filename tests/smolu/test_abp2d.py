@@ -35,6 +35,7 @@ def test_mass_conserved_over_many_steps(rng):
     assert out.data.min() >= 0  # upwind below the bound keeps c non-negative
 
 
+@pytest.mark.filterwarnings("ignore:grid spacing")  # the coarse grid of the convergence study
 def test_stationary_moments_in_trap_converge_to_exact():
     """ABP in a harmonic trap: <r^2> and <r.p> of the direct steady state against the closed hierarchy.
     The error falls as h^2 (central scheme): halving h divides it by 4 (3.5..4.5 accepted), and the
@@ -183,3 +184,11 @@ def test_imex_and_adaptive_stepping_match_fine_explicit_steps(rng):
     assert np.abs(ad - ref_s).max() < 0.01 * ref_s.max()
     with pytest.raises(ValueError, match="advective stability bound"):
         eq.evolve_imex(c0, t_range=1.0, dt=10 * eq.advection_dt(grid))
+
+
+def test_under_resolved_grids_warn():
+    eq = ABP2D(FLUID, kT=1.0, v0=0.5, trap_stiffness=1.0)  # persistence length v0/D_R = 0.5
+    with pytest.warns(UserWarning, match="does not resolve the persistence length"):
+        eq.stable_dt(make_grid((-5, 5), (-5, 5), (8, 8, 16)))
+    with pytest.warns(UserWarning, match="ntheta = 4 cannot resolve"):
+        eq.stable_dt(make_grid((-1, 1), (-1, 1), (20, 20, 4)))
