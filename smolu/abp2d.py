@@ -8,7 +8,8 @@ The L11 part of eq. `one-particle-density` for spheres moving in a plane with or
                     - \\partial_\\theta [(\\omega + \\mu_R T) c - D_R \\partial_\\theta c],
 
 ``D_T = kT mu_T``, ``D_R = kT mu_R`` with the one-body mobilities of the geometry (``particles``),
-``F = -k (r - r_0) + F_0`` (harmonic trap plus constant force), ``T`` a constant torque, ``omega`` the
+``F = -k (r - r_0) + F_0`` (harmonic trap plus constant force) plus optional soft walls in y
+(``k_w (y_low - y)`` below ``y_low``, ``-k_w (y - y_high)`` above ``y_high``), ``T`` a constant torque, ``omega`` the
 self-rotation rate. theta is periodic; x and y are periodic or closed by no-flux walls.
 
 Discretisation: conservative finite volumes on the cells of the grid. Face fluxes
@@ -45,25 +46,30 @@ def make_grid(x_bounds, y_bounds, shape, periodic=(False, False)) -> pde.Cartesi
                              periodic=[bool(periodic[0]), bool(periodic[1]), True])
 
 
-def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque):
+def _soft_wall_force(y, stiffness, walls):
+    """``k_w (y_lo - y)`` below ``y_lo`` and ``-k_w (y - y_hi)`` above ``y_hi`` (zero between)."""
+    if stiffness == 0 or walls is None:
+        return np.zeros_like(y)
+    lo, hi = walls
+    return stiffness * (np.clip(lo - y, 0.0, None) - np.clip(y - hi, 0.0, None))
+
+
+def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque, wall_k=0.0, walls=None):
     """Face-normal velocities along x (nx+1, ny, nt), y (nx, ny+1, nt), theta (nx, ny, nt+1), and their
     separable parts ``(ax (nx+1,), ay (ny+1,), ex (nt,), ey (nt,), ut)`` used by the compiled kernel."""
-    (x0, x1), (y0, y1), _ = grid.axes_bounds
+    (x0, _), (y0, _), _ = grid.axes_bounds
     nx, ny, nt = grid.shape
-    hx, hy, ht = grid.discretization
-    xc, yc, tc = grid.axes_coords
+    hx, hy, _ = grid.discretization
+    tc = grid.axes_coords[2]
     xf = x0 + hx * np.arange(nx + 1)
     yf = y0 + hy * np.arange(ny + 1)
-    tf = ht * np.arange(nt + 1)
-    ux = v0 * np.cos(tc)[None, None, :] + mu_t * (force[0] - k * (xf - centre[0]))[:, None, None]
-    ux = np.broadcast_to(ux, (nx + 1, ny, nt)).copy()
-    uy = v0 * np.sin(tc)[None, None, :] + mu_t * (force[1] - k * (yf - centre[1]))[None, :, None]
-    uy = np.broadcast_to(uy, (nx, ny + 1, nt)).copy()
+    ax = mu_t * (force[0] - k * (xf - centre[0]))
+    ay = mu_t * (force[1] - k * (yf - centre[1]) + _soft_wall_force(yf, wall_k, walls))
+    ex, ey = v0 * np.cos(tc), v0 * np.sin(tc)
+    ux = np.broadcast_to(ex[None, None, :] + ax[:, None, None], (nx + 1, ny, nt)).copy()
+    uy = np.broadcast_to(ey[None, None, :] + ay[None, :, None], (nx, ny + 1, nt)).copy()
     ut = np.full((nx, ny, nt + 1), omega + mu_r * torque)
-    parts = (mu_t * (force[0] - k * (xf - centre[0])), mu_t * (force[1] - k * (yf - centre[1])), v0 * np.cos(tc),
-             v0 * np.sin(tc), float(omega + mu_r * torque))
-    del tf, xc, yc
-    return (ux, uy, ut), parts
+    return (ux, uy, ut), (ax, ay, ex, ey, float(omega + mu_r * torque))
 
 
 @jit(inline="always")
@@ -127,8 +133,15 @@ class ABP2D(pde.PDEBase):
     check_implementation = False  # compared explicitly in the tests
 
     def __init__(self, fluid, *, kT: float, v0: float = 0.0, omega: float = 0.0, trap_stiffness: float = 0.0,
-                 trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, scheme: str = "upwind"):
+                 trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, scheme: str = "upwind",
+                 wall_stiffness: float = 0.0, walls=None):
         super().__init__()
+        if wall_stiffness < 0:
+            raise ValueError(f"wall_stiffness must be >= 0, got {wall_stiffness!r}")
+        if wall_stiffness > 0 and (walls is None or len(walls) != 2 or not walls[0] < walls[1]):
+            raise ValueError(f"soft walls need walls=(y_low, y_high) with y_low < y_high, got {walls!r}")
+        self.wall_k = float(wall_stiffness)
+        self.walls = None if walls is None else (float(walls[0]), float(walls[1]))
         kT = float(kT)
         if not np.isfinite(kT) or kT <= 0:
             raise ValueError(f"kT must be a positive finite number, got {kT!r}")
@@ -156,7 +169,7 @@ class ABP2D(pde.PDEBase):
             if self.k > 0 and any(grid.periodic[:2]):
                 raise ValueError("a harmonic trap needs no-flux walls in x and y (periodic=(False, False))")
             u, parts = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force,
-                                        self.omega, self.torque)
+                                        self.omega, self.torque, self.wall_k, self.walls)
             self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]), parts)
         return self._cache[key]
 
@@ -332,6 +345,20 @@ class ABP2D(pde.PDEBase):
         contact = 1.5 * c0 - 0.5 * c1  # (..., theta)
         ht = field.grid.discretization[2]
         return float(self.kT * contact.sum(axis=-1).mean() * ht)
+
+    def soft_wall_pressure(self, field, side: str = "y_low") -> float:
+        """Mechanical pressure on a soft wall: the force per unit length the particles exert on it,
+        ``P = (1/L_x) Int c(x, y, theta) |F_wall(y)| dx dy dtheta`` over the wall's side."""
+        if not self.wall_k:
+            raise ValueError("no soft walls: construct with wall_stiffness > 0 and walls=(y_low, y_high)")
+        if side not in ("y_low", "y_high"):
+            raise ValueError(f"side must be 'y_low' or 'y_high', got {side!r}")
+        y = field.grid.axes_coords[1]
+        f = _soft_wall_force(y, self.wall_k, self.walls)
+        f = np.clip(f, 0.0, None) if side == "y_low" else np.clip(-f, 0.0, None)
+        (x0, x1), _, _ = field.grid.axes_bounds
+        vol = float(np.prod(field.grid.discretization))
+        return float((field.data * f[None, :, None]).sum() * vol / (x1 - x0))
 
     @property
     def expressions(self):

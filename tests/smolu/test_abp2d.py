@@ -192,3 +192,24 @@ def test_under_resolved_grids_warn():
         eq.stable_dt(make_grid((-5, 5), (-5, 5), (8, 8, 16)))
     with pytest.warns(UserWarning, match="ntheta = 4 cannot resolve"):
         eq.stable_dt(make_grid((-1, 1), (-1, 1), (20, 20, 4)))
+
+
+def test_soft_wall_pressure_is_independent_of_wall_stiffness():
+    """Solon et al.: for ideal torque-free ABPs the mechanical pressure on a wall is a state function,
+    the same for soft walls of any stiffness and equal to rho_b (D_T + v0^2/(2 D_R))/mu_T (second order,
+    Richardson extrapolation to 1e-4)."""
+    v0 = 2.0
+    ratios = {}
+    for kw in (5.0, 20.0):
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central", wall_stiffness=kw, walls=(3.0, 27.0))
+        got = []
+        for ny, nt in ((150, 16), (300, 32)):
+            grid = make_grid((0, 1), (0, 30), (3, ny, nt), periodic=(True, False))
+            c = eq.steady_state(grid)
+            rho_b = c.data[0, ny // 2].sum() * grid.discretization[2]
+            got.append(eq.soft_wall_pressure(c) / (rho_b * (eq.D_t + v0**2 / (2 * eq.D_r)) / eq.mu_t))
+            assert eq.soft_wall_pressure(c, "y_high") == pytest.approx(eq.soft_wall_pressure(c), rel=1e-10)
+        ratios[kw] = (4 * got[1] - got[0]) / 3
+        assert ratios[kw] == pytest.approx(1.0, abs=1e-4)
+    with pytest.raises(ValueError, match="soft walls need walls"):
+        ABP2D(FLUID, kT=1.0, wall_stiffness=1.0)
