@@ -16,7 +16,9 @@ FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, 
 def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, periodic, rng):
     grid = make_grid((-3, 3), (-2, 2), (10, 8, 12), periodic=periodic)
     k = 0.0 if any(periodic) else 0.7
-    eq = ABP2D(FLUID, kT=0.8, v0=1.3, omega=0.4, trap_stiffness=k, force=(0.2, -0.1), torque=0.3, scheme=scheme)
+    walls = {} if periodic[1] else dict(wall_stiffness=3.0, walls=(-1.5, 1.5))
+    eq = ABP2D(FLUID, kT=0.8, v0=1.3, omega=0.4, trap_stiffness=k, force=(0.2, -0.1), torque=0.3, scheme=scheme,
+               **walls)
     state = pde.ScalarField(grid, rng.uniform(0.1, 1.0, size=grid.shape))
     ref = eq.evolution_rate(state).data
     rhs = eq.make_evolution_rate(state, backend=None)(state.data, 0.0)
