@@ -33,7 +33,7 @@ from numba import prange
 
 from particles._jit import jit
 
-from .fv import flux_matrix
+from .fv import LinearFV, flux_matrix
 
 __all__ = ["ABP2D", "make_grid"]
 
@@ -119,7 +119,7 @@ def _cell(c, i, j, k, il, ir, jl, jr, kl, kr, wl, wr, vl, vr, ax, ay, ex, ey, ut
     return acc
 
 
-class ABP2D(pde.PDEBase):
+class ABP2D(LinearFV, pde.PDEBase):
     """2D active Brownian particles, ``c(x, y, theta, t)`` (module docstring for the equation).
 
     Args:
@@ -217,12 +217,6 @@ class ABP2D(pde.PDEBase):
         return self._cache[key]
 
     # ------------------------------------------------------------------ py-pde interface
-    def evolution_rate(self, state, t: float = 0):
-        """numpy reference: sparse matrix times the state."""
-        out = state.copy()
-        out.data = (self.matrix(state.grid) @ state.data.ravel()).reshape(state.data.shape)
-        return out
-
     def make_evolution_rate(self, state, backend):
         """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel)."""
         _, (hx, hy, ht), (px, py), (ax, ay, ex, ey, ut) = self._data(state.grid)
@@ -291,29 +285,6 @@ class ABP2D(pde.PDEBase):
         out = state.copy()
         out.data = c.reshape(grid.shape)
         return out
-
-    def steady_state(self, grid, mass: float = 1.0) -> pde.ScalarField:
-        """Direct sparse solve of ``L c = 0`` normalised to total ``mass``.
-
-        The null vector is found with one cell value pinned (its row of L replaced by the identity, which
-        keeps the matrix sparse); the pinned cell is re-chosen at the maximum if it was nearly empty.
-        SuperLU with the ``MMD_AT_PLUS_A`` ordering (about 3x less fill than COLAMD on these grids).
-        """
-        a0 = self.matrix(grid).tolil()
-        vol = float(np.prod(grid.discretization))
-        j = int(np.ravel_multi_index(tuple(n // 2 for n in grid.shape), grid.shape))
-        for _ in range(2):
-            a = a0.copy()
-            a[j, :] = 0.0
-            a[j, j] = 1.0
-            b = np.zeros(a.shape[0])
-            b[j] = 1.0
-            c = spla.spsolve(a.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
-            if abs(c[j]) >= 1e-3 * np.abs(c).max():
-                break
-            j = int(np.argmax(np.abs(c)))
-        c *= mass / (c.sum() * vol)
-        return pde.ScalarField(grid, c.reshape(grid.shape))
 
     # ------------------------------------------------------------------ observables
     @staticmethod

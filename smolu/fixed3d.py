@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 import pde
-import scipy.sparse.linalg as spla
 
-from .fv import flux_matrix
+from .fv import LinearFV, flux_matrix
 
 __all__ = ["ABPFixed3D"]
 
 
-class ABPFixed3D(pde.PDEBase):
+class ABPFixed3D(LinearFV, pde.PDEBase):
     """Active spheres with a fixed orientation p in 3D (module docstring).
 
     Args:
@@ -59,28 +58,6 @@ class ABPFixed3D(pde.PDEBase):
             shape[a] = n + 1
             vel.append((self.v0 * self.p[a] + self.mu_t * f).reshape(shape))
         return flux_matrix(grid.shape, grid.discretization, grid.periodic, vel, (self.D_t,) * 3, self.scheme)
-
-    def evolution_rate(self, state, t: float = 0):
-        out = state.copy()
-        out.data = (self.matrix(state.grid) @ state.data.ravel()).reshape(state.data.shape)
-        return out
-
-    def steady_state(self, grid) -> pde.ScalarField:
-        """Unit-mass steady state (sparse LU, the cell at the maximum of a first solve pinned)."""
-        a0 = self.matrix(grid).tolil()
-        j = int(np.ravel_multi_index(tuple(n // 2 for n in grid.shape), grid.shape))
-        for _ in range(2):
-            a = a0.copy()
-            a[j, :] = 0.0
-            a[j, j] = 1.0
-            b = np.zeros(a.shape[0])
-            b[j] = 1.0
-            c = spla.spsolve(a.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
-            if abs(c[j]) >= 1e-3 * np.abs(c).max():
-                break
-            j = int(np.argmax(np.abs(c)))
-        c /= c.sum() * float(np.prod(grid.discretization))
-        return pde.ScalarField(grid, c.reshape(grid.shape))
 
     @staticmethod
     def mean_and_variance(field):

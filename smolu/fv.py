@@ -10,9 +10,11 @@ exactly by construction.
 from __future__ import annotations
 
 import numpy as np
+import pde
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
-__all__ = ["flux_matrix"]
+__all__ = ["flux_matrix", "steady_state", "LinearFV"]
 
 
 def flux_matrix(shape, spacing, periodic, velocities, diffusivities, scheme: str = "upwind") -> sp.csr_matrix:
@@ -51,3 +53,41 @@ def flux_matrix(shape, spacing, periodic, velocities, diffusivities, scheme: str
             vals += [sign * al.ravel(), sign * ar.ravel()]
     m = idx.size
     return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, m))
+
+
+def steady_state(matrix: sp.spmatrix, shape, cell_volume: float, mass: float = 1.0) -> np.ndarray:
+    """Null vector of a conservative operator, normalised to ``mass``: sparse LU (SuperLU,
+    ``MMD_AT_PLUS_A`` ordering) with one cell value pinned (its row replaced by the identity, which keeps
+    the matrix sparse); the centre cell first, re-pinned at the maximum if it was nearly empty."""
+    a0 = matrix.tolil()
+    j = int(np.ravel_multi_index(tuple(n // 2 for n in shape), shape))
+    for _ in range(2):
+        a = a0.copy()
+        a[j, :] = 0.0
+        a[j, j] = 1.0
+        b = np.zeros(a.shape[0])
+        b[j] = 1.0
+        c = spla.spsolve(a.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
+        if abs(c[j]) >= 1e-3 * np.abs(c).max():
+            break
+        j = int(np.argmax(np.abs(c)))
+    return (c * mass / (c.sum() * cell_volume)).reshape(shape)
+
+
+class LinearFV:
+    """Mixin for py-pde PDEs whose right-hand side is a sparse finite-volume operator ``matrix(grid)``:
+    the numpy ``evolution_rate`` and the direct ``steady_state``."""
+
+    def matrix(self, grid) -> sp.csr_matrix:  # pragma: no cover - provided by subclasses
+        raise NotImplementedError
+
+    def evolution_rate(self, state, t: float = 0):
+        """numpy reference: the sparse operator times the state."""
+        out = state.copy()
+        out.data = (self.matrix(state.grid) @ state.data.ravel()).reshape(state.data.shape)
+        return out
+
+    def steady_state(self, grid, mass: float = 1.0):
+        """The stationary density of total ``mass`` (:func:`steady_state`)."""
+        return pde.ScalarField(grid, steady_state(self.matrix(grid), grid.shape,
+                                                  float(np.prod(grid.discretization)), mass))

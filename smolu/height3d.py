@@ -16,9 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 import pde
-import scipy.sparse.linalg as spla
 
-from .fv import flux_matrix
+from .fv import LinearFV, flux_matrix
 
 __all__ = ["ABPHeight3D", "make_height_grid"]
 
@@ -30,7 +29,7 @@ def make_height_grid(z_bounds, shape) -> pde.CartesianGrid:
     return pde.CartesianGrid([tuple(z_bounds), (-1.0, 1.0)], list(shape), periodic=[False, False])
 
 
-class ABPHeight3D(pde.PDEBase):
+class ABPHeight3D(LinearFV, pde.PDEBase):
     """Axisymmetric 3D ABPs ``c(z, u)`` (module docstring).
 
     Args:
@@ -65,23 +64,6 @@ class ABPHeight3D(pde.PDEBase):
         vu = np.broadcast_to(self.mu_r * self.T0 * (1 - uf**2), (nz, nu + 1))
         du = np.broadcast_to(self.D_r * (1 - uf**2), (nz, nu + 1))
         return flux_matrix(grid.shape, (hz, hu), (False, False), (vz, vu), (self.D_t, du), self.scheme)
-
-    def evolution_rate(self, state, t: float = 0):
-        out = state.copy()
-        out.data = (self.matrix(state.grid) @ state.data.ravel()).reshape(state.data.shape)
-        return out
-
-    def steady_state(self, grid, mass: float = 1.0) -> pde.ScalarField:
-        """Direct sparse solve of ``L c = 0`` (one cell pinned, then normalised to ``mass``)."""
-        a0 = self.matrix(grid).tolil()
-        j = int(np.ravel_multi_index((0, grid.shape[1] // 2), grid.shape))  # next to the wall: always populated
-        a0[j, :] = 0.0
-        a0[j, j] = 1.0
-        b = np.zeros(a0.shape[0])
-        b[j] = 1.0
-        c = spla.spsolve(a0.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
-        c *= mass / (c.sum() * float(np.prod(grid.discretization)))
-        return pde.ScalarField(grid, c.reshape(grid.shape))
 
     @staticmethod
     def profiles(field):

@@ -18,9 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 import pde
-import scipy.sparse.linalg as spla
 
-from .fv import flux_matrix
+from .fv import LinearFV, flux_matrix
 
 __all__ = ["ABPTrap3D", "make_trap_grid"]
 
@@ -34,7 +33,7 @@ def make_trap_grid(r_max: float, shape) -> pde.CartesianGrid:
     return pde.CartesianGrid([(0.0, float(r_max)), (-1.0, 1.0)], list(shape), periodic=[False, False])
 
 
-class ABPTrap3D(pde.PDEBase):
+class ABPTrap3D(LinearFV, pde.PDEBase):
     """Stationary 3D ABPs in a harmonic trap in (r, u) (module docstring).
 
     Args:
@@ -68,23 +67,6 @@ class ABPTrap3D(pde.PDEBase):
         vu = self.v0 * (1 - uf[None, :] ** 2) / rc[:, None]
         du = (self.D_r + self.D_t / rc[:, None] ** 2) * (1 - uf[None, :] ** 2)
         return flux_matrix(grid.shape, (hr, hu), (False, False), (vr, vu), (self.D_t, du), self.scheme)
-
-    def evolution_rate(self, state, t: float = 0):
-        out = state.copy()
-        out.data = (self.matrix(state.grid) @ state.data.ravel()).reshape(state.data.shape)
-        return out
-
-    def steady_state(self, grid) -> pde.ScalarField:
-        """rho(r, u) normalised to unit mass (direct sparse solve, one cell pinned)."""
-        a = self.matrix(grid).tolil()
-        j = int(np.ravel_multi_index((grid.shape[0] // 4, grid.shape[1] // 2), grid.shape))
-        a[j, :] = 0.0
-        a[j, j] = 1.0
-        b = np.zeros(a.shape[0])
-        b[j] = 1.0
-        rho = spla.spsolve(a.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
-        rho /= rho.sum() * float(np.prod(grid.discretization))
-        return pde.ScalarField(grid, rho.reshape(grid.shape))
 
     @staticmethod
     def moments(field) -> dict:
