@@ -54,7 +54,7 @@ def _soft_wall_force(y, stiffness, walls):
     return stiffness * (np.clip(lo - y, 0.0, None) - np.clip(y - hi, 0.0, None))
 
 
-def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque, wall_k=0.0, walls=None):
+def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque, wall_k=0.0, walls=None, wall_torque=0.0):
     """Face-normal velocities along x (nx+1, ny, nt), y (nx, ny+1, nt), theta (nx, ny, nt+1), and their
     separable parts ``(ax (nx+1,), ay (ny+1,), ex (nt,), ey (nt,), ut)`` used by the compiled kernel."""
     (x0, _), (y0, _), _ = grid.axes_bounds
@@ -68,8 +68,14 @@ def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque, wall
     ex, ey = v0 * np.cos(tc), v0 * np.sin(tc)
     ux = np.broadcast_to(ex[None, None, :] + ax[:, None, None], (nx + 1, ny, nt)).copy()
     uy = np.broadcast_to(ey[None, None, :] + ay[None, :, None], (nx, ny + 1, nt)).copy()
-    ut = np.full((nx, ny, nt + 1), omega + mu_r * torque)
-    return (ux, uy, ut), (ax, ay, ex, ey, float(omega + mu_r * torque))
+    # angular velocity at the theta faces, (ny, nt + 1): constant part plus the aligning wall torque
+    # T = -Gamma n(y) sin(theta) cos(theta), n(y) = 1 inside the soft walls (turns p parallel to them)
+    tf = grid.discretization[2] * np.arange(nt + 1)
+    yc = grid.axes_coords[1]
+    inside = (_soft_wall_force(yc, 1.0, walls) != 0).astype(float) if walls is not None else np.zeros(ny)
+    wt = omega + mu_r * (torque - wall_torque * inside[:, None] * np.sin(tf)[None, :] * np.cos(tf)[None, :])
+    ut = np.broadcast_to(wt[None, :, :], (nx, ny, nt + 1)).copy()
+    return (ux, uy, ut), (ax, ay, ex, ey, np.ascontiguousarray(wt))
 
 
 @jit(inline="always")
@@ -86,7 +92,7 @@ def _flux(u, cl, cr, d, h, central):
 def _rhs_kernel(c, ax, ay, ex, ey, ut, dt_, dr_, hx, hy, ht, px, py, central, out):
     """Net face fluxes per cell. Face velocities are separable for these fields:
     x faces ``ax[i] + ex[k]`` (``ax`` = mu_T F_x at the face, ``ex`` = v0 cos theta_k), y faces
-    ``ay[j] + ey[k]``, theta faces ``ut``. Walls: factor 0 on the boundary faces; periodic: wrap."""
+    ``ay[j] + ey[k]``, theta faces ``ut[j, k]``. Walls: factor 0 on the boundary faces; periodic: wrap."""
     nx, ny, nt = c.shape
     for i in prange(nx):
         il = i - 1 if i > 0 else nx - 1
@@ -115,7 +121,7 @@ def _cell(c, i, j, k, il, ir, jl, jr, kl, kr, wl, wr, vl, vr, ax, ay, ex, ey, ut
             - wl * _flux(ax[i] + ex[k], c[il, j, k], ci, dt_, hx, central)) / hx
     acc -= (vr * _flux(ay[j + 1] + ey[k], ci, c[i, jr, k], dt_, hy, central)
             - vl * _flux(ay[j] + ey[k], c[i, jl, k], ci, dt_, hy, central)) / hy
-    acc -= (_flux(ut, ci, c[i, j, kr], dr_, ht, central) - _flux(ut, c[i, j, kl], ci, dr_, ht, central)) / ht
+    acc -= (_flux(ut[j, k + 1], ci, c[i, j, kr], dr_, ht, central) - _flux(ut[j, k], c[i, j, kl], ci, dr_, ht, central)) / ht
     return acc
 
 
@@ -134,8 +140,11 @@ class ABP2D(LinearFV, pde.PDEBase):
 
     def __init__(self, fluid, *, kT: float, v0: float = 0.0, omega: float = 0.0, trap_stiffness: float = 0.0,
                  trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, scheme: str = "upwind",
-                 wall_stiffness: float = 0.0, walls=None):
+                 wall_stiffness: float = 0.0, walls=None, wall_torque: float = 0.0):
         super().__init__()
+        if wall_torque and not wall_stiffness:
+            raise ValueError("wall_torque acts inside soft walls: give wall_stiffness > 0 and walls=(y_low, y_high)")
+        self.wall_torque = float(wall_torque)
         if wall_stiffness < 0:
             raise ValueError(f"wall_stiffness must be >= 0, got {wall_stiffness!r}")
         if wall_stiffness > 0 and (walls is None or len(walls) != 2 or not walls[0] < walls[1]):
@@ -169,7 +178,7 @@ class ABP2D(LinearFV, pde.PDEBase):
             if self.k > 0 and any(grid.periodic[:2]):
                 raise ValueError("a harmonic trap needs no-flux walls in x and y (periodic=(False, False))")
             u, parts = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force,
-                                        self.omega, self.torque, self.wall_k, self.walls)
+                                        self.omega, self.torque, self.wall_k, self.walls, self.wall_torque)
             self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]), parts)
         return self._cache[key]
 

@@ -16,7 +16,7 @@ FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, 
 def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, periodic, rng):
     grid = make_grid((-3, 3), (-2, 2), (10, 8, 12), periodic=periodic)
     k = 0.0 if any(periodic) else 0.7
-    walls = {} if periodic[1] else dict(wall_stiffness=3.0, walls=(-1.5, 1.5))
+    walls = {} if periodic[1] else dict(wall_stiffness=3.0, walls=(-1.5, 1.5), wall_torque=2.0)
     eq = ABP2D(FLUID, kT=0.8, v0=1.3, omega=0.4, trap_stiffness=k, force=(0.2, -0.1), torque=0.3, scheme=scheme,
                **walls)
     state = pde.ScalarField(grid, rng.uniform(0.1, 1.0, size=grid.shape))
@@ -215,3 +215,18 @@ def test_soft_wall_pressure_is_independent_of_wall_stiffness():
         assert ratios[kw] == pytest.approx(1.0, abs=1e-4)
     with pytest.raises(ValueError, match="soft walls need walls"):
         ABP2D(FLUID, kT=1.0, wall_stiffness=1.0)
+
+
+def test_torque_exerting_wall_breaks_the_pressure_sum_rule():
+    """A wall that also turns p parallel to itself (torque -Gamma sin(theta) cos(theta) inside it) lowers
+    the pressure below rho_b (D_T + v0^2/(2 D_R))/mu_T: pressure is no longer a state function."""
+    v0 = 2.0
+    grid = make_grid((0, 1), (0, 30), (3, 300, 32), periodic=(True, False))
+    ratio = {}
+    for gamma in (0.0, 3.0):
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central", wall_stiffness=5.0, walls=(3.0, 27.0), wall_torque=gamma)
+        c = eq.steady_state(grid)
+        rho_b = c.data[0, 150].sum() * grid.discretization[2]
+        ratio[gamma] = eq.soft_wall_pressure(c) / (rho_b * (eq.D_t + v0**2 / (2 * eq.D_r)) / eq.mu_t)
+    assert ratio[0.0] == pytest.approx(1.0, abs=3e-3)
+    assert ratio[3.0] < 0.9
