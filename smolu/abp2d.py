@@ -310,6 +310,20 @@ class ABP2D(LinearFV, pde.PDEBase):
         return {"mass": float(mass), "x2": avg(x**2), "y2": avg(y**2), "r2": avg(x**2 + y**2), "x4": avg(x**4),
                 "r_dot_p": avg(x * px + y * py), "polar": (avg(px), avg(py))}
 
+    @staticmethod
+    def order_fields(field) -> dict:
+        """Orientational moments as fields on (x, y): density ``rho = Int c dtheta``, polarisation
+        ``P = Int p c dtheta`` (2, nx, ny) and nematic tensor ``Q = Int (p p - I/2) c dtheta`` (2, 2, nx, ny)."""
+        th = field.grid.axes_coords[2]
+        ht = field.grid.discretization[2]
+        c = field.data
+        px, py = np.cos(th), np.sin(th)
+        rho = c.sum(axis=2) * ht
+        pol = np.stack([c @ px, c @ py]) * ht
+        qxx = c @ (px * px - 0.5) * ht
+        qxy = c @ (px * py) * ht
+        return {"rho": rho, "polarisation": pol, "nematic": np.array([[qxx, qxy], [qxy, -qxx]])}
+
     def wall_pressure(self, field, side: str = "y_low") -> float:
         """Mechanical pressure on a hard (no-flux) wall, ``P = kT rho(wall)`` [force/length]: the density at
         contact, integrated over theta and averaged along the wall, extrapolated from the first two cells

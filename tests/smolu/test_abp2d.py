@@ -230,3 +230,22 @@ def test_torque_exerting_wall_breaks_the_pressure_sum_rule():
         ratio[gamma] = eq.soft_wall_pressure(c) / (rho_b * (eq.D_t + v0**2 / (2 * eq.D_r)) / eq.mu_t)
     assert ratio[0.0] == pytest.approx(1.0, abs=3e-3)
     assert ratio[3.0] < 0.9
+
+
+def test_order_fields_of_a_trapped_active_gas():
+    """Polarisation points outwards in a trap (swimmers at the rim face out); its first moment
+    Int r.P d^2r equals <r.p> (exact v0/(kappa + D_R)); the nematic tensor is traceless."""
+    v0, k = 1.0, 0.75
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, trap_stiffness=k, scheme="central")
+    grid = make_grid((-7, 7), (-7, 7), (28, 28, 24))
+    f = eq.steady_state(grid)
+    o = ABP2D.order_fields(f)
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    r_dot_P = x * o["polarisation"][0] + y * o["polarisation"][1]
+    dxdy = grid.discretization[0] * grid.discretization[1]
+    assert (r_dot_P * dxdy).sum() == pytest.approx(ABP2D.moments(f)["r_dot_p"], rel=1e-12)
+    assert (r_dot_P * dxdy).sum() == pytest.approx(v0 / (FLUID.mu_t * k + FLUID.mu_r), rel=0.01)
+    rim = (x**2 + y**2 > 1) & (o["rho"] > 1e-3 * o["rho"].max())
+    assert np.all(r_dot_P[rim] > 0)
+    np.testing.assert_allclose(o["nematic"][0, 0] + o["nematic"][1, 1], 0, atol=1e-15)
+    assert (o["rho"] * dxdy).sum() == pytest.approx(1.0, rel=1e-12)
