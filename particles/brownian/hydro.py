@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import _validate as _v
 from ..modes import SlipModes
+from . import forces as _f
 from .integrators import SimulationError
 from .noise import make_noise, mobility_operator
 
@@ -98,7 +99,7 @@ def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, sl
     if np.isfinite(stiff) and stiff * fluid.mu_t * dt >= 0.5:
         raise ValueError(f"dt = {dt:g} is too large for the fields: mu_T * stiffness * dt = "
                          f"{stiff * fluid.mu_t * dt:.3g} must be < 0.5 (dt < {0.5 / (stiff * fluid.mu_t):.3g})")
-    wca = [f for f in getattr(fields, "parts", [fields]) if type(f).__name__ == "WCA"]
+    wca = [] if fields is None else [f for f in _f._parts(fields) if isinstance(f, _f.WCA)]
 
     def init(positions, orientations, *, realizations: int | None = None, seed=None) -> HydroState:
         pos = np.asarray(positions, dtype=float)
