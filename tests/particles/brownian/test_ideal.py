@@ -197,3 +197,31 @@ def test_sedimentation_tail_2d():
     sel = z > 1.5 * lam
     pz = st.orientations[sel, 0, 2]
     assert abs(pz.mean() - tail.polar_order) < 5 * pz.std() / np.sqrt(sel.sum()) + 0.01
+
+
+def test_sedimentation_tail_3d():
+    """3D ABPs sedimenting onto a wall: tail decay length and <p_z> against the exact 3D condition
+    (Legendre-Galerkin eigenvalue, particles.brownian.exact). Started from the predicted profile."""
+    from particles.brownian.exact import sedimentation_decay
+
+    v0, w = 2.0, 0.75
+    tail = sedimentation_decay(3, DT_, DR_, v0, MU_T * w)
+    lam = tail.decay_length
+    m = 30_000
+    rng = np.random.default_rng(18)
+    ori = rng.normal(size=(m, 3))
+    ori = (ori / np.linalg.norm(ori, axis=1, keepdims=True))[:, None, :]
+    pos = np.zeros((m, 1, 3))
+    pos[:, 0, 2] = rng.exponential(lam, m)
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.Gravity(w) + F.HarmonicWall(50.0))
+    st = step(init(pos, ori, seed=6), 12000)
+    z = st.positions[:, 0, 2]
+    edges = np.linspace(1.5 * lam, 5 * lam, 15)
+    counts, _ = np.histogram(z, edges)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    a = np.vstack([np.ones_like(mid), mid]).T
+    cov = np.linalg.inv(a.T @ (counts[:, None] * a))
+    slope = (cov @ a.T @ (counts * np.log(counts)))[1]
+    assert abs(-1 / slope - lam) < 5 * np.sqrt(cov[1, 1]) * lam**2 + 0.03 * lam
+    pz = st.orientations[z > 1.5 * lam, 0, 2]
+    assert abs(pz.mean() - tail.polar_order) < 5 * pz.std() / np.sqrt(len(pz)) + 0.01
