@@ -324,6 +324,34 @@ class ABP2D(LinearFV, pde.PDEBase):
         qxy = c @ (px * py) * ht
         return {"rho": rho, "polarisation": pol, "nematic": np.array([[qxx, qxy], [qxy, -qxx]])}
 
+    def flux_field(self, field) -> np.ndarray:
+        """Spatial probability current integrated over theta, ``J(x, y) = Int [(v0 p + mu_T F) c - D_T grad c] dtheta``
+        (2, nx, ny), from the face fluxes of the discretisation averaged to cell centres (zero at walls)."""
+        grid = field.grid
+        (ux, uy, _), (hx, hy, ht), (px, py), _ = self._data(grid)
+        c = field.data
+        central = self.scheme == "central"
+
+        def faces(u, axis, h, periodic):
+            cl = np.roll(c, 1, axis=axis)  # value of the cell on the low side of face f (cell f-1)
+            n = c.shape[axis]
+            u_f = np.take(u, np.arange(n), axis=axis)
+            if central:
+                adv = 0.5 * u_f * (cl + c)
+            else:
+                adv = np.maximum(u_f, 0) * cl + np.minimum(u_f, 0) * c
+            flux = adv - self.D_t * (c - cl) / h  # faces 0..n-1; face 0 wraps
+            if not periodic:
+                np.moveaxis(flux, axis, 0)[0] = 0.0
+            high = np.roll(flux, -1, axis=axis)  # face f+1
+            if not periodic:
+                np.moveaxis(high, axis, 0)[-1] = 0.0
+            return 0.5 * (flux + high)
+
+        jx = faces(ux, 0, hx, px).sum(axis=2) * ht
+        jy = faces(uy, 1, hy, py).sum(axis=2) * ht
+        return np.stack([jx, jy])
+
     def wall_pressure(self, field, side: str = "y_low") -> float:
         """Mechanical pressure on a hard (no-flux) wall, ``P = kT rho(wall)`` [force/length]: the density at
         contact, integrated over theta and averaged along the wall, extrapolated from the first two cells

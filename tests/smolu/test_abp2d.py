@@ -249,3 +249,24 @@ def test_order_fields_of_a_trapped_active_gas():
     assert np.all(r_dot_P[rim] > 0)
     np.testing.assert_allclose(o["nematic"][0, 0] + o["nematic"][1, 1], 0, atol=1e-15)
     assert (o["rho"] * dxdy).sum() == pytest.approx(1.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("omega", [0.0, 1.5, -1.5])
+def test_steady_currents_in_a_trap(omega):
+    """Achiral ABPs in a trap: no net azimuthal current in the steady state. Chiral ABPs (self-rotation
+    omega): a net azimuthal current whose sense follows omega. The radial current vanishes in the
+    continuum; on the square grid it is an O(h^2) artefact (1e-4 of v0 here)."""
+    v0 = 1.5
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, omega=omega, trap_stiffness=0.75, scheme="central")
+    grid = make_grid((-6, 6), (-6, 6), (30, 30, 24))
+    j = eq.flux_field(eq.steady_state(grid))
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    r = np.hypot(x, y) + 1e-12
+    da = grid.discretization[0] * grid.discretization[1]
+    radial = np.abs((x * j[0] + y * j[1]) / r).sum() * da
+    azimuthal = ((x * j[1] - y * j[0]) / r).sum() * da
+    assert radial < 1e-3 * v0  # (unit mass)
+    if omega == 0:
+        assert abs(azimuthal) < 1e-12
+    else:
+        assert np.sign(azimuthal) == np.sign(omega) and abs(azimuthal) > 100 * radial
