@@ -30,7 +30,6 @@ from .harmonics import (
     compose_reducible,
     decompose_reducible,
     double_factorial,
-    expansion_norm,
     from_compact,
     harmonic,
     to_compact,

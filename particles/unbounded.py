@@ -88,7 +88,7 @@ class Unbounded:
                 raise ValueError(f"modes describe {modes.n} particles but positions hold {n}")
         return pos, f, t, modes
 
-    def _kernel_args(self, n, f, t, modes):
+    def _kernel_args(self, f, t, modes):
         z3 = np.zeros((3, 1))
         flags = np.zeros(7, dtype=np.int64)
         args = [z3, z3, np.zeros((6, 1)), z3, np.zeros((6, 1)), np.zeros((10, 1)), np.zeros((10, 1))]
@@ -129,7 +129,7 @@ class Unbounded:
         b, eta = self.radius, self.viscosity
         vel = np.zeros((3, n))
         omg = np.zeros((3, n))
-        args, flags = self._kernel_args(n, f, t, modes)
+        args, flags = self._kernel_args(f, t, modes)
         if n > 1 and np.any(flags):
             rigid_body_kernel(np.ascontiguousarray(pos.T), *args, flags, b, eta, vel, omg)
         V, W = vel.T.copy(), omg.T.copy()
@@ -236,10 +236,9 @@ class Unbounded:
 
         pts = _v.array(points, "points", (None, 3))
         pos, f, t, modes = self._config(positions, forces, torques, modes)
-        n = pos.shape[0]
         vel = np.zeros((3, pts.shape[0]))
         prs = np.zeros(pts.shape[0])
-        args, flags = self._kernel_args(n, f, t, modes)
+        args, flags = self._kernel_args(f, t, modes)
         flow_kernel(np.ascontiguousarray(pts.T), np.ascontiguousarray(pos.T), *args, flags, self.radius,
                     self.viscosity, vel, prs)
         return vel.T.copy(), prs

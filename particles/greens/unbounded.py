@@ -229,12 +229,12 @@ def propulsion_r(mode: str, x, tensor, b):
     if mode == "3t":
         return np.zeros(np.broadcast_shapes(x.shape, np.shape(tensor)))
     if mode == "3a":
-        phi, grad = _phi2(x, tensor)
+        _, grad = _phi2(x, tensor)
         return -(b**3 / 18) * grad
     if mode == "3s":
         _, _, sxx = _psi3(x, tensor)
         return -(35 * b**3 / 48) * np.cross(x, sxx) / rv**7
     if mode == "4a":
-        psi, grad, _ = _psi3(x, tensor)
+        _, grad, _ = _psi3(x, tensor)
         return -(b**4 / 120) * grad
     raise ValueError(f"no propulsion for mode {mode!r}; valid: ['2s', '3t', '3a', '3s', '4a']")

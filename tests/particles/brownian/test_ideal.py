@@ -135,11 +135,7 @@ def test_bad_input_and_failures():
     st = init(np.zeros((2, 3)), [[1.0, 0, 0]] * 2, realizations=3, seed=1)
     with pytest.raises(SimulationError, match=r"displacement larger than max_jump = 1 at step 0 .*particle 0"):
         step(st, 10)
-    assert np.all(np.isfinite(err_state_positions(st)))
-
-
-def err_state_positions(state):
-    return state.positions
+    assert np.all(np.isfinite(st.positions))  # the state computed so far stays readable
 
 
 @pytest.mark.parametrize("plane", [(0.0, 0.0, 1.0), None])

@@ -79,14 +79,12 @@ def test_force_and_torque_flows(rng):
 
 def _surface_traction(u, p, n, eta, h):
     """f = n . sigma on the sphere surface from finite differences of the exact flow (outside)."""
-    x = B * n * (1 + 3 * h / B)  # evaluate slightly outside and extrapolate to r = b (2nd order)
-    out = []
+    out = []  # evaluate slightly outside and extrapolate to r = b (2nd order)
     for shift in (3, 4, 5):
         xs = B * n * (1 + shift * h / B)
         jac = jacobian(u, xs, h)
         sig = -p(xs)[:, 0, None, None] * np.eye(3) + eta * (jac + np.swapaxes(jac, 1, 2))
         out.append(np.einsum("pab,pb->pa", sig, n))
-    del x
     # quadratic extrapolation to shift 0 from 3, 4, 5
     return 10 * out[0] - 15 * out[1] + 6 * out[2]
 
