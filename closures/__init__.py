@@ -1,6 +1,19 @@
-"""Pair closures of the BBGKY hierarchy (two-body term of eq. `one-particle-density`).
+"""Pair closures of the BBGKY hierarchy: the two-body term of eq. `one-particle-density`.
 
-Not implemented yet: see the issue "closures". Depends on :mod:`particles` only.
+* :mod:`closures.registry`: closures by name (``ideal``, ``mean_field``, ``excluded_volume``, ``tabulated``,
+  ``effective_speed``);
+* :mod:`closures.pair`: the two-body velocity and angular velocity fields of a product closure as
+  convolutions of orientational moments of c1 with kernels built from the particle tensors
+  (:class:`MonolayerPair` on (x, y, theta), :class:`FixedOrientationPair` on (x, y, z));
+* :mod:`closures.convolution`: FFT convolutions (free space, zero-padded; periodic, zero mean flow) with
+  a direct-sum reference.
+
+Depends on :mod:`particles` only.
 """
 
-__all__: list[str] = []
+from . import registry
+from .convolution import Convolution, direct_sum
+from .pair import FixedOrientationPair, MonolayerPair
+from .registry import get, names
+
+__all__ = ["registry", "Convolution", "direct_sum", "FixedOrientationPair", "MonolayerPair", "get", "names"]

@@ -33,7 +33,7 @@ from numba import prange
 
 from particles._jit import jit
 
-from .fv import LinearFV, flux_matrix
+from .fv import LinearFV, flux_matrix, steady_state
 
 __all__ = ["ABP2D", "make_grid"]
 
@@ -78,6 +78,18 @@ def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque, wall
     return (ux, uy, ut), (ax, ay, ex, ey, np.ascontiguousarray(wt))
 
 
+def _to_faces(field, axis, periodic):
+    """Cell field (nx, ny) -> face values along ``axis`` (n+1 faces): neighbour averages; boundary faces
+    average across the wrap (periodic) or copy the edge cell (walls: their flux is zero anyway)."""
+    f = np.moveaxis(np.asarray(field, float), axis, 0)
+    out = np.empty((f.shape[0] + 1,) + f.shape[1:])
+    out[1:-1] = 0.5 * (f[1:] + f[:-1])
+    edge = 0.5 * (f[0] + f[-1]) if periodic else None
+    out[0] = edge if periodic else f[0]
+    out[-1] = edge if periodic else f[-1]
+    return np.ascontiguousarray(np.moveaxis(out, 0, axis))
+
+
 @jit(inline="always")
 def _flux(u, cl, cr, d, h, central):
     """Face flux ``u c_face - D (c_R - c_L)/h`` (branch-free upwinding)."""
@@ -89,40 +101,42 @@ def _flux(u, cl, cr, d, h, central):
 
 
 @jit(parallel=True)
-def _rhs_kernel(c, ax, ay, ex, ey, ut, dt_, dr_, hx, hy, ht, px, py, central, out):
-    """Net face fluxes per cell. Face velocities are separable for these fields:
-    x faces ``ax[i] + ex[k]`` (``ax`` = mu_T F_x at the face, ``ex`` = v0 cos theta_k), y faces
-    ``ay[j] + ey[k]``, theta faces ``ut[j, k]``. Walls: factor 0 on the boundary faces; periodic: wrap."""
+def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out):
+    """Net face fluxes per cell, each y and theta face flux evaluated once (carried along j and k).
+
+    Face velocities: x faces ``sx[i, j] ex[k] + ax[i] + bx[i, j]`` (``ax`` = mu_T F_x at the face,
+    ``ex`` = v0 cos theta_k, ``sx`` a speed factor and ``bx`` a pair velocity, both (nx+1, ny)), y faces
+    ``sy[i, j] ey[k] + ay[j] + by[i, j]`` ((nx, ny+1)), theta faces ``ut[j, k] + bw[i, j]``.
+    Walls: factor 0 on the boundary faces; periodic: wrap."""
     nx, ny, nt = c.shape
     for i in prange(nx):
         il = i - 1 if i > 0 else nx - 1
         ir = i + 1 if i < nx - 1 else 0
         wl = 1.0 if (i > 0 or px) else 0.0
         wr = 1.0 if (i < nx - 1 or px) else 0.0
+        ylow = np.empty(nt)  # y flux through the low face of cell (i, j, k)
+        j0 = ny - 1
+        v0 = 1.0 if py else 0.0
+        for k in range(nt):
+            ylow[k] = v0 * _flux(sy[i, 0] * ey[k] + ay[0] + by[i, 0], c[i, j0, k], c[i, 0, k], dt_, hy, central)
         for j in range(ny):
-            jl = j - 1 if j > 0 else ny - 1
             jr = j + 1 if j < ny - 1 else 0
-            vl = 1.0 if (j > 0 or py) else 0.0
             vr = 1.0 if (j < ny - 1 or py) else 0.0
-            # theta wraps: the end cells separately so that the inner loop has no index arithmetic
-            out[i, j, 0] = _cell(c, i, j, 0, il, ir, jl, jr, nt - 1, 1, wl, wr, vl, vr, ax, ay, ex, ey, ut, dt_, dr_,
-                                 hx, hy, ht, central)
-            for k in range(1, nt - 1):
-                out[i, j, k] = _cell(c, i, j, k, il, ir, jl, jr, k - 1, k + 1, wl, wr, vl, vr, ax, ay, ex, ey, ut, dt_,
-                                     dr_, hx, hy, ht, central)
-            out[i, j, nt - 1] = _cell(c, i, j, nt - 1, il, ir, jl, jr, nt - 2, 0, wl, wr, vl, vr, ax, ay, ex, ey, ut,
-                                      dt_, dr_, hx, hy, ht, central)
-
-
-@jit(inline="always")
-def _cell(c, i, j, k, il, ir, jl, jr, kl, kr, wl, wr, vl, vr, ax, ay, ex, ey, ut, dt_, dr_, hx, hy, ht, central):
-    ci = c[i, j, k]
-    acc = -(wr * _flux(ax[i + 1] + ex[k], ci, c[ir, j, k], dt_, hx, central)
-            - wl * _flux(ax[i] + ex[k], c[il, j, k], ci, dt_, hx, central)) / hx
-    acc -= (vr * _flux(ay[j + 1] + ey[k], ci, c[i, jr, k], dt_, hy, central)
-            - vl * _flux(ay[j] + ey[k], c[i, jl, k], ci, dt_, hy, central)) / hy
-    acc -= (_flux(ut[j, k + 1], ci, c[i, j, kr], dr_, ht, central) - _flux(ut[j, k], c[i, j, kl], ci, dr_, ht, central)) / ht
-    return acc
+            sxl, sxr = sx[i, j], sx[i + 1, j]
+            uxl, uxr = ax[i] + bx[i, j], ax[i + 1] + bx[i + 1, j]
+            syr, uyr = sy[i, j + 1], ay[j + 1] + by[i, j + 1]
+            w = bw[i, j]
+            tlow = _flux(ut[j, 0] + w, c[i, j, nt - 1], c[i, j, 0], dr_, ht, central)
+            for k in range(nt):
+                kr = k + 1 if k < nt - 1 else 0
+                ci = c[i, j, k]
+                fxr = wr * _flux(sxr * ex[k] + uxr, ci, c[ir, j, k], dt_, hx, central)
+                fxl = wl * _flux(sxl * ex[k] + uxl, c[il, j, k], ci, dt_, hx, central)
+                fyr = vr * _flux(syr * ey[k] + uyr, ci, c[i, jr, k], dt_, hy, central)
+                ftr = _flux(ut[j, k + 1] + w, ci, c[i, j, kr], dr_, ht, central)
+                out[i, j, k] = -(fxr - fxl) / hx - (fyr - ylow[k]) / hy - (ftr - tlow) / ht
+                ylow[k] = fyr
+                tlow = ftr
 
 
 class ABP2D(LinearFV, pde.PDEBase):
@@ -140,8 +154,21 @@ class ABP2D(LinearFV, pde.PDEBase):
 
     def __init__(self, fluid, *, kT: float, v0: float = 0.0, omega: float = 0.0, trap_stiffness: float = 0.0,
                  trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, scheme: str = "upwind",
-                 wall_stiffness: float = 0.0, walls=None, wall_torque: float = 0.0):
+                 wall_stiffness: float = 0.0, walls=None, wall_torque: float = 0.0, closure=None, slip=None,
+                 supersample: int = 2):
         super().__init__()
+        from closures import registry
+
+        # the two-body term (closures): None / "ideal" = one-body equation only (linear)
+        self.closure = None if closure is None else registry.get(closure)
+        if self.closure is not None and self.closure.name == "ideal":
+            self.closure = None
+        if slip and (self.closure is None or not self.closure.hydrodynamic):
+            raise ValueError("slip amplitudes of the neighbours need a hydrodynamic closure "
+                             "(closure='mean_field', 'excluded_volume' or 'tabulated')")
+        self.slip = dict(slip or {})
+        self.supersample = int(supersample)
+        self.fluid = fluid
         if wall_torque and not wall_stiffness:
             raise ValueError("wall_torque acts inside soft walls: give wall_stiffness > 0 and walls=(y_low, y_high)")
         self.wall_torque = float(wall_torque)
@@ -180,7 +207,50 @@ class ABP2D(LinearFV, pde.PDEBase):
             u, parts = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force,
                                         self.omega, self.torque, self.wall_k, self.walls, self.wall_torque)
             self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]), parts)
+            self._pair = None
+            if self.closure is not None and self.closure.hydrodynamic:
+                from closures.pair import MonolayerPair
+
+                self._pair = MonolayerPair(self.fluid, kT=self.kT, grid=grid, closure=self.closure, slip=self.slip,
+                                           supersample=self.supersample)
         return self._cache[key]
+
+    @property
+    def nonlinear(self) -> bool:
+        """True when a closure adds a two-body term (the operator then depends on c)."""
+        return self.closure is not None
+
+    def external_force(self, grid) -> np.ndarray:
+        """External force (2, nx, ny) at the cell centres: trap, constant force and soft walls."""
+        x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+        fx = self.force[0] - self.k * (x - self.centre[0])
+        fy = self.force[1] - self.k * (y - self.centre[1]) + _soft_wall_force(y, self.wall_k, self.walls)
+        return np.stack([fx, fy])
+
+    def external_torque(self, grid) -> np.ndarray:
+        """External torque about z (ny, ntheta) at the cell centres (constant plus the aligning wall torque)."""
+        yc, tc = grid.axes_coords[1], grid.axes_coords[2]
+        inside = (_soft_wall_force(yc, 1.0, self.walls) != 0).astype(float) if self.walls is not None else 0 * yc
+        return self.torque - self.wall_torque * inside[:, None] * (np.sin(tc) * np.cos(tc))[None, :]
+
+    def pair_fields(self, c, grid):
+        """Face fields of the two-body term for the density ``c`` (nx, ny, nt): speed factors ``sx, sy``,
+        pair velocities ``bx`` (nx+1, ny), ``by`` (nx, ny+1) and angular velocity ``bw`` (nx, ny)."""
+        nx, ny, nt = grid.shape
+        (px, py) = grid.periodic[:2]
+        if self.closure is None:
+            return (np.ones((nx + 1, ny)), np.ones((nx, ny + 1)), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)),
+                    np.zeros((nx, ny)))
+        self._data(grid)
+        ht = grid.discretization[2]
+        rho = c.sum(axis=2) * ht
+        sx = _to_faces(self.closure.speed_factor(rho), 0, px)
+        sy = _to_faces(self.closure.speed_factor(rho), 1, py)
+        if self._pair is None:
+            return sx, sy, np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)), np.zeros((nx, ny))
+        tau = np.einsum("ijk,jk->ij", c, self.external_torque(grid)) * ht
+        u, w = self._pair.velocities(c, self.external_force(grid), tau)
+        return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), w
 
     def _check_resolution(self, grid):
         """Warn when the grid cannot resolve the smallest length of the density, the larger of the
@@ -208,36 +278,95 @@ class ABP2D(LinearFV, pde.PDEBase):
         if not (grid.periodic[2] and abs(t0) < 1e-12 and abs(t1 - 2 * np.pi) < 1e-12):
             raise ValueError("the third axis must be theta in [0, 2 pi) and periodic")
 
-    def stable_dt(self, grid) -> float:
-        """Largest explicit-Euler step that keeps the upwind scheme positive: ``dt sum_a (|u_a|/h_a + 2 D_a/h_a^2) <= 1``."""
-        (ux, uy, ut), (hx, hy, ht), _, _ = self._data(grid)
+    def _velocities(self, grid, c=None):
+        """Face velocities (ux, uy, ut) including the two-body fields of the density ``c`` (if nonlinear)."""
+        (ux, uy, ut), _, _, (ax, ay, ex, ey, _) = self._data(grid)
+        if self.closure is None:
+            return ux, uy, ut
+        if c is None:
+            raise ValueError("this equation has a two-body term (closure): pass the density c")
+        sx, sy, bx, by, bw = self.pair_fields(np.asarray(c, float), grid)
+        ux = sx[:, :, None] * ex[None, None, :] + ax[:, None, None] + bx[:, :, None]
+        uy = sy[:, :, None] * ey[None, None, :] + ay[None, :, None] + by[:, :, None]
+        return ux, uy, ut + bw[:, :, None]
+
+    def stable_dt(self, grid, c=None) -> float:
+        """Largest explicit-Euler step that keeps the upwind scheme positive: ``dt sum_a (|u_a|/h_a + 2 D_a/h_a^2) <= 1``
+        (with a closure: at the pair velocities of the density ``c``)."""
+        (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c), grid.discretization
         rate = (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht
                 + 2 * self.D_t / hx**2 + 2 * self.D_t / hy**2 + 2 * self.D_r / ht**2)
         return 1.0 / rate
 
-    def matrix(self, grid) -> sp.csr_matrix:
-        """The linear operator as a sparse matrix on the flattened cell values (C order), :func:`smolu.fv.flux_matrix`
-        (cached per grid)."""
-        (ux, uy, ut), (hx, hy, ht), (px, py), _ = self._data(grid)
+    def matrix(self, grid, c=None) -> sp.csr_matrix:
+        """The operator as a sparse matrix on the flattened cell values (C order), :func:`smolu.fv.flux_matrix`
+        (cached per grid); with a closure, the operator linearised at the density ``c`` (pair fields frozen)."""
+        _, (hx, hy, ht), (px, py), _ = self._data(grid)
         key = ("matrix", id(grid), grid.shape)
-        if key not in self._cache:
-            self._cache[key] = flux_matrix(grid.shape, (hx, hy, ht), (px, py, True), (ux, uy, ut),
-                                           (self.D_t, self.D_t, self.D_r), self.scheme)
+        if self.closure is not None or key not in self._cache:
+            m = flux_matrix(grid.shape, (hx, hy, ht), (px, py, True), self._velocities(grid, c),
+                            (self.D_t, self.D_t, self.D_r), self.scheme)
+            if self.closure is not None:
+                return m
+            self._cache[key] = m
         return self._cache[key]
+
+    def evolution_rate(self, state, t: float = 0):
+        """numpy reference: the sparse operator (linearised at the state when there is a closure) times the state."""
+        out = state.copy()
+        c = state.data if self.closure is not None else None
+        out.data = (self.matrix(state.grid, c) @ state.data.ravel()).reshape(state.data.shape)
+        return out
+
+    def steady_state(self, grid, mass: float = 1.0, *, tol: float = 1e-10, max_iter: int = 200, mixing: float = 0.5):
+        """The stationary density of total ``mass``: a direct sparse solve (:func:`smolu.fv.steady_state`); with a
+        closure, Picard iteration ``c <- (1 - mixing) c + mixing S[L(c)]`` from the one-body solution until the
+        relative change (max norm) is below ``tol``; raises RuntimeError if it has not converged in ``max_iter``."""
+        vol = float(np.prod(grid.discretization))
+        if self.closure is None:
+            return pde.ScalarField(grid, steady_state(self.matrix(grid), grid.shape, vol, mass))
+        if not 0 < mixing <= 1:
+            raise ValueError(f"mixing must be in (0, 1], got {mixing!r}")
+        (ux, uy, ut), _, (px, py), _ = self._data(grid)
+        c = steady_state(flux_matrix(grid.shape, grid.discretization, (px, py, True), (ux, uy, ut),
+                                     (self.D_t, self.D_t, self.D_r), self.scheme), grid.shape, vol, mass)
+        change = np.inf
+        for it in range(max_iter):
+            new = steady_state(self.matrix(grid, c), grid.shape, vol, mass)
+            change = np.abs(new - c).max() / np.abs(new).max()
+            c = (1 - mixing) * c + mixing * new
+            if change < tol:
+                field = pde.ScalarField(grid, c)
+                field.picard_iterations = it + 1
+                return field
+        raise RuntimeError(f"Picard iteration did not converge: relative change {change:.3g} after {max_iter} "
+                           f"iterations (tol = {tol:g}); lower mixing or raise max_iter")
 
     # ------------------------------------------------------------------ py-pde interface
     def make_evolution_rate(self, state, backend):
         """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel)."""
-        _, (hx, hy, ht), (px, py), (ax, ay, ex, ey, ut) = self._data(state.grid)
+        grid = state.grid
+        _, (hx, hy, ht), (px, py), (ax, ay, ex, ey, ut) = self._data(grid)
         dt_, dr_ = self.D_t, self.D_r
         central = self.scheme == "central"
+        if self.closure is None:
+            sx, sy, bx, by, bw = self.pair_fields(None, grid)
 
-        def rhs(data, t=0.0):
+            def rhs(data, t=0.0):  # compiled into py-pde's steppers
+                out = np.empty_like(data)
+                _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
+                return out
+
+            return rhs
+        pair_fields = self.pair_fields
+
+        def rhs_pair(data, t=0.0):  # Python: the pair fields come from FFT convolutions
             out = np.empty_like(data)
-            _rhs_kernel(data, ax, ay, ex, ey, ut, dt_, dr_, hx, hy, ht, px, py, central, out)
+            sx, sy, bx, by, bw = pair_fields(data, grid)
+            _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
             return out
 
-        return rhs
+        return rhs_pair
 
     # ------------------------------------------------------------------ solvers
     def validate_initial(self, state) -> None:
@@ -251,12 +380,31 @@ class ABP2D(LinearFV, pde.PDEBase):
         """Explicit Euler steps with the compiled right-hand side up to exactly ``t_range`` (the step is
         shortened to ``t_range / ceil(t_range / dt)``); refuses ``dt > stable_dt``."""
         self.validate_initial(state)
-        bound = self.stable_dt(state.grid)
+        bound = self.stable_dt(state.grid, state.data if self.closure is not None else None)
         if dt > bound:
             raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound {bound:.4g} of this grid and PDE")
         n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
-        return self.solve(state, t_range=t_range, dt=t_range / n_steps, solver="euler", backend="numba",
-                          adaptive=False, tracker=tracker)
+        if self.closure is None:
+            return self.solve(state, t_range=t_range, dt=t_range / n_steps, solver="euler", backend="numba",
+                              adaptive=False, tracker=tracker)
+        if tracker is not None:
+            raise ValueError("trackers are not supported with a closure: call evolve in chunks")
+        return self._evolve_pair(state, t_range / n_steps, n_steps)
+
+    def _evolve_pair(self, state, dt, n_steps, check_every: int = 50):
+        """Explicit Euler with the two-body term; re-checks the stability bound every ``check_every`` steps."""
+        rhs = self.make_evolution_rate(state, None)
+        c = state.data.copy()
+        for n in range(n_steps):
+            if n % check_every == 0 and n:
+                bound = self.stable_dt(state.grid, c)
+                if dt > bound:
+                    raise ValueError(f"the pair velocities grew past the explicit bound at t = {n * dt:g}: "
+                                     f"dt = {dt:g} > {bound:.4g}")
+            c += dt * rhs(c)
+        out = state.copy()
+        out.data = c
+        return out
 
     def evolve_adaptive(self, state, t_range: float, tolerance: float = 1e-4, tracker=None):
         """Adaptive explicit Euler (py-pde's error-controlled stepping) on the sparse operator (numpy backend:
@@ -265,18 +413,20 @@ class ABP2D(LinearFV, pde.PDEBase):
         return self.solve(state, t_range=t_range, dt=0.5 * self.stable_dt(state.grid), solver="euler",
                           backend="numpy", adaptive=True, tolerance=tolerance, tracker=tracker)
 
-    def advection_dt(self, grid) -> float:
-        """Explicit bound of the advective part alone, ``dt sum_a |u_a|/h_a <= 1`` (IMEX step limit)."""
-        (ux, uy, ut), (hx, hy, ht), _, _ = self._data(grid)
+    def advection_dt(self, grid, c=None) -> float:
+        """Explicit bound of the advective part alone, ``dt sum_a |u_a|/h_a <= 1`` (IMEX step limit; with a
+        closure at the pair velocities of the density ``c``)."""
+        (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c), grid.discretization
         return 1.0 / (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht + 1e-300)
 
     def evolve_imex(self, state, t_range: float, dt: float):
-        """IMEX Euler for stiff diffusion: ``(I - dt L_D) c^(n+1) = c^n + dt L_A c^n`` with the diffusive part
-        implicit (sparse LU, factorised once) and the upwinded advective part explicit; both parts conserve
-        mass exactly, so does the step. Refuses ``dt`` above :meth:`advection_dt`."""
+        """IMEX Euler for stiff diffusion: ``(I - dt L_D) c^(n+1) = c^n + dt L_A(c^n) c^n`` with the diffusive part
+        implicit (sparse LU, factorised once) and the upwinded advective part explicit (with a closure, rebuilt
+        from the pair fields of ``c^n`` every step); both parts conserve mass exactly, so does the step. Refuses
+        ``dt`` above :meth:`advection_dt` (and stops with ValueError if the pair velocities grow past it)."""
         self.validate_initial(state)
         grid = state.grid
-        bound = self.advection_dt(grid)
+        bound = self.advection_dt(grid, state.data if self.closure is not None else None)
         if dt > bound:
             raise ValueError(f"dt = {dt:g} exceeds the advective stability bound {bound:.4g} of the IMEX step")
         (ux, uy, ut), h, (px, py), _ = self._data(grid)
@@ -290,6 +440,12 @@ class ABP2D(LinearFV, pde.PDEBase):
         lu = spla.splu((sp.identity(l_dif.shape[0], format="csc") - dt * l_dif).tocsc(), permc_spec="MMD_AT_PLUS_A")
         c = state.data.ravel().copy()
         for _ in range(n_steps):
+            if self.closure is not None:
+                vel = self._velocities(grid, c.reshape(grid.shape))
+                rate = sum(np.abs(v).max() / hh for v, hh in zip(vel, h))
+                if dt * rate > 1:
+                    raise ValueError(f"the pair velocities grew past the IMEX bound: dt = {dt:g} > {1 / rate:.4g}")
+                l_adv = flux_matrix(grid.shape, h, per, vel, zeros, "upwind")
             c = lu.solve(c + dt * (l_adv @ c))
         out = state.copy()
         out.data = c.reshape(grid.shape)

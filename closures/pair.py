@@ -1,0 +1,310 @@
+"""The two-body term of eq. `one-particle-density` under a product closure, as convolutions.
+
+Derivation (docs/conventions.md, section 9). Integrating the N-particle Smoluchowski equation over
+particles 3..N, the probability current of particle 1 gains the pair velocity
+
+.. math::
+    U(R_1) = \\int dR_2\\, dp_2\\, \\Big[\\mu^{TT}_{12}\\cdot(F_2 - k_BT\\nabla_2) + \\mu^{TR}_{12}\\cdot T_2
+             + \\textstyle\\sum_{l\\sigma} \\pi^{(T,l\\sigma)}_{12}\\cdot V^{(l\\sigma)}(p_2)\\Big] c_2
+             + \\mu_T \\int dR_2\\, dp_2\\, (F_{12} - \\mu^{TT}_{12}\\mu_T^{-1}\\cdot F_{12}) c_2,
+
+(``F_12`` the steric force on 1 from 2; the ``- kT p_2 x grad_p2`` coupling integrates to zero over p_2,
+and the printed ``+ V_i^A`` of the pair velocity belongs to the self term only), and the angular velocity
+``W(R_1)`` with ``mu^RT, mu^RR, pi^(R)``. With ``c2 = c1(1) c1(2) g(r)`` and the Boltzmann identity
+``F_12 g = kT grad_1 g`` the steric and Brownian parts combine into
+
+.. math::
+    U = [g\\,\\mu^{TT}] * (f - k_BT\\nabla\\rho) - k_BT\\,\\mu_T [1 - g] * \\nabla\\rho
+        + [g\\,\\mu^{TR}] * \\tau + \\textstyle\\sum_h [g\\,a^T_h] * c_h,
+
+with ``rho = Int c1 dp``, force density ``f = Int F c1 dp``, torque density ``tau``, and the orientational
+harmonics ``c_h = Int phi_h(p) c1 dp`` that the slip of the neighbours couples to (``a_h`` the kernels'
+harmonic coefficients in p_2). The flux of particle 1 is ``U(R_1) c1(R_1, p_1)``. For ``g = 1`` in bulk
+3D, ``div mu^TT = div mu^RT = 0`` (RPY, overlap form included) makes the Brownian part vanish identically
+(Donev & Vanden-Eijnden 2014); in a monolayer the in-plane block of the 3D tensor is compressible and it
+does not.
+
+Regularisation: mobilities use the overlap (r < 2b) forms of Wajnryb et al. (2013) where ``g > 0`` there
+(mean field); slip kernels have no overlap form and are cut at ``r < 2b`` in every closure.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from particles.greens import unbounded as gu
+from particles.modes import SlipModes
+
+from .convolution import Convolution
+from .registry import get
+
+__all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS"]
+
+#: uniaxial slip amplitudes accepted by the pair terms (those with pair flows)
+SLIP_KEYS = ("V2s", "V3t", "V3a", "V3s", "V4a")
+_MODE = {"V2s": "2s", "V3t": "3t", "V3a": "3a", "V3s": "3s", "V4a": "4a"}
+
+
+def _check_slip(slip):
+    slip = dict(slip or {})
+    bad = set(slip) - set(SLIP_KEYS)
+    if bad:
+        raise ValueError(f"unknown slip amplitudes {sorted(bad)}; valid: {list(SLIP_KEYS)} "
+                         "(1s and 2a slip make no flow)")
+    for k, v in slip.items():
+        if not np.isfinite(float(v)):
+            raise ValueError(f"slip amplitude {k} must be finite, got {v!r}")
+    return {k: float(v) for k, v in slip.items() if float(v) != 0.0}
+
+
+def _slip_velocity(r, p, slip, b):
+    """Translational and angular velocity (..., 3) of a sphere at offset ``r`` from a neighbour with
+    orientation ``p`` (3,) and uniaxial slip amplitudes ``slip``; zero for ``r < 2b``."""
+    u = np.zeros(r.shape)
+    w = np.zeros(r.shape)
+    if not slip:
+        return u, w
+    modes = SlipModes.uniaxial(np.asarray(p, float)[None, :], **slip)
+    rr = np.linalg.norm(r, axis=-1)
+    outside = rr >= 2 * b
+    safe = np.where(outside[..., None], r, 2 * b * np.array([1.0, 0, 0]))
+    for key in slip:
+        mode = _MODE[key]
+        t = modes.full(mode)[0]
+        u += gu.propulsion_t(mode, safe, t, b)
+        w += gu.propulsion_r(mode, safe, t, b)
+    u[~outside] = 0.0
+    w[~outside] = 0.0
+    return u, w
+
+
+def _supersampled(fn, r, spacing, sub: int):
+    """Cell average of ``fn`` over the cell centred at every offset (``sub`` points per axis)."""
+    if sub <= 1:
+        return fn(r)
+    d = len(spacing)
+    grid = (np.arange(sub) + 0.5) / sub - 0.5
+    acc = None
+    for idx in np.ndindex(*(sub,) * d):
+        shift = np.zeros(3)
+        shift[:d] = [grid[i] * h for i, h in zip(idx, spacing)]
+        val = fn(r + shift)
+        acc = val if acc is None else acc + val
+    return acc / sub**d
+
+
+def _mobility_blocks(r, b, eta, closure, mu_t):
+    """``(g mu^TT, -kT-free Brownian kernel g mu^TT + mu_T (1 - g) I, g mu^RT, g mu^TR, g mu^RR)`` at r."""
+    rr = np.linalg.norm(r, axis=-1)
+    g = closure.g(rr, b)[..., None, None]
+    rsafe = np.where(rr[..., None] > 0, r, np.array([1e-9 * b, 0, 0]))
+    tt = gu.mu_tt(rsafe, b, eta)
+    rt = gu.mu_rt(rsafe, b, eta)
+    rr_ = gu.mu_rr(rsafe, b, eta)
+    at0 = (rr == 0)[..., None, None]
+    # the r -> 0 limits of the overlap forms: mu_tt -> mu_T I, mu_rt -> 0, mu_rr -> mu_R I
+    tt = np.where(at0, mu_t * np.eye(3), tt)
+    rt = np.where(at0, 0.0, rt)
+    rr_ = np.where(at0, np.eye(3) / (8 * np.pi * eta * b**3), rr_)
+    brown = g * tt + mu_t * (1.0 - g) * np.eye(3)
+    # mu^TR_ij(x) = (mu^RT_ji(-x))^T = mu^RT(x) (odd in x, antisymmetric)
+    return g * tt, brown, g * rt, g * rt, g * rr_
+
+
+class MonolayerPair:
+    """Two-body velocity ``U(x, y)`` (in plane) and angular velocity ``W_z(x, y)`` of spheres in the plane
+    z = 0 with orientations ``p = (cos theta, sin theta, 0)``, from c1 on an (x, y, theta) grid.
+
+    Args:
+        fluid: geometry with ``radius``, ``viscosity``, ``mu_t``, ``mu_r`` (:class:`particles.Unbounded`).
+        kT: thermal energy. grid: the (x, y, theta) CartesianGrid of the density (x, y not periodic).
+        closure: name or :class:`closures.registry.Closure`.
+        slip: uniaxial slip amplitudes of the neighbours, keys of :data:`SLIP_KEYS`.
+        supersample: sub-points per axis for cell-averaged kernels (resolves the cut at r = 2b).
+
+    Sources per call: ``f - kT grad rho`` (2), ``tau_z`` (1) and the theta harmonics of c1 up to order 3
+    that the slip couples to; the convolution does one forward FFT per source and three inverse FFTs.
+    """
+
+    def __init__(self, fluid, *, kT: float, grid, closure="mean_field", slip=None, supersample: int = 2):
+        self.closure = get(closure)
+        if not (np.isfinite(kT) and kT > 0):
+            raise ValueError(f"kT must be a positive finite number, got {kT!r}")
+        if any(grid.periodic[:2]):
+            raise ValueError("monolayer pair terms need a free-space (non-periodic) x, y grid: periodic monolayer "
+                             "kernels are not available")
+        self.kT = float(kT)
+        self.b, self.eta = float(fluid.radius), float(fluid.viscosity)
+        self.mu_t = float(fluid.mu_t)
+        self.slip = _check_slip(slip)
+        nx, ny, nt = grid.shape
+        hx, hy, ht = grid.discretization
+        self.shape, self.spacing, self.ht = (nx, ny), (hx, hy), ht
+        th = grid.axes_coords[2]
+        self._phi_theta = th
+        self.order = max([{"V2s": 2, "V3t": 1, "V3a": 2, "V3s": 3, "V4a": 3}[k] for k in self.slip] + [0])
+        # theta harmonics phi_h: 1, cos t, sin t, cos 2t, ... (only those the slip couples to)
+        self._phi = [np.ones_like(th)]
+        for m in range(1, self.order + 1):
+            self._phi += [np.cos(m * th), np.sin(m * th)]
+        self._phi = np.array(self._phi) if self.slip else np.zeros((0, nt))
+        self._build(int(supersample))
+
+    def _kernel(self, r):
+        """(..., 3 outputs [Ux, Uy, Wz], sources [sx, sy, gx, gy, tau, c_h...]) at offsets r (..., 3)."""
+        cl, b = self.closure, self.b
+        tt, brown, rt, tr, rr_ = _mobility_blocks(r, b, self.eta, cl, self.mu_t)
+        n_h = len(self._phi)
+        k = np.zeros(r.shape[:-1] + (3, 5 + n_h))
+        k[..., 0:2, 0:2] = tt[..., :2, :2]
+        k[..., 2, 0:2] = rt[..., 2, :2]
+        k[..., 0:2, 2:4] = -self.kT * brown[..., :2, :2]
+        k[..., 2, 2:4] = -self.kT * rt[..., 2, :2]
+        k[..., 0:2, 4] = tr[..., :2, 2]
+        k[..., 2, 4] = rr_[..., 2, 2]
+        if n_h:
+            # harmonic coefficients a_h(r) = (1/N_h) Int dtheta_2 pi(r; p(theta_2)) phi_h(theta_2), exact by the
+            # trapezoid rule on 16 points (the integrand is a trigonometric polynomial of degree <= 6)
+            q = 16
+            tq = 2 * np.pi * np.arange(q) / q
+            phis = [np.ones(q)] + sum(([np.cos(m * tq), np.sin(m * tq)] for m in range(1, self.order + 1)), [])
+            gslip = np.ones(r.shape[:-1]) if cl.overlaps else cl.g(np.linalg.norm(r, axis=-1), b)
+            w_t = 2 * np.pi / q
+            for i, t in enumerate(tq):
+                u, w = _slip_velocity(r, np.array([np.cos(t), np.sin(t), 0.0]), self.slip, b)
+                for h, ph in enumerate(phis):
+                    norm = 2 * np.pi if h == 0 else np.pi
+                    k[..., 0:2, 5 + h] += w_t * ph[i] / norm * gslip[..., None] * u[..., :2]
+                    k[..., 2, 5 + h] += w_t * ph[i] / norm * gslip * w[..., 2]
+        return k
+
+    def _build(self, sub):
+        if not self.closure.hydrodynamic:
+            self.conv = None
+            return
+        kern = lambda r: _supersampled(self._kernel, r, self.spacing, sub)  # noqa: E731
+        self.conv = Convolution(kern, self.shape, self.spacing, periodic=False)
+
+    def sources(self, c, force=None, torque_density=None):
+        """Source fields (n_in, nx, ny) from c1 (nx, ny, nt), the external force at the cell centres (2, nx, ny)
+        (independent of theta: ``f = F rho``) and the torque density ``tau_z = Int T_z c1 dtheta`` (nx, ny)."""
+        ht = self.ht
+        c = np.asarray(c, float)
+        if c.shape != self.shape + (len(self._phi_theta),):
+            raise ValueError(f"c must have the grid shape {self.shape + (len(self._phi_theta),)}, got {c.shape}")
+        rho = c.sum(axis=2) * ht
+        f = np.zeros((2,) + rho.shape) if force is None else np.asarray(force, float) * rho
+        tau = np.zeros_like(rho) if torque_density is None else np.broadcast_to(torque_density, rho.shape)
+        grad = np.stack(_gradient(rho, self.spacing))
+        parts = [f, grad, tau[None]]
+        if len(self._phi):
+            parts.append(np.einsum("ijk,hk->hij", c, self._phi) * ht)
+        return np.concatenate(parts, axis=0)
+
+    def velocities(self, c, force=None, torque_density=None):
+        """``(U (2, nx, ny), W_z (nx, ny))`` at cell centres for c1 (nx, ny, nt) [velocity, 1/time]."""
+        if self.conv is None:
+            return np.zeros((2,) + self.shape), np.zeros(self.shape)
+        out = self.conv(self.sources(c, force, torque_density))
+        return out[:2], out[2]
+
+
+def _gradient(rho, spacing):
+    """Second-order gradient of a cell field that vanishes outside the grid (free space): central
+    differences with zero ghost cells."""
+    grads = []
+    for a, h in enumerate(spacing):
+        pad = [(0, 0)] * rho.ndim
+        pad[a] = (1, 1)
+        p = np.pad(rho, pad)
+        sl_hi = [slice(None)] * rho.ndim
+        sl_lo = [slice(None)] * rho.ndim
+        sl_hi[a] = slice(2, None)
+        sl_lo[a] = slice(0, -2)
+        grads.append((p[tuple(sl_hi)] - p[tuple(sl_lo)]) / (2 * h))
+    return grads
+
+
+class FixedOrientationPair:
+    """Two-body velocity ``U(x, y, z)`` (3, ...) of spheres with one fixed orientation ``p`` (bottom-heavy
+    limit) on a 3D (x, y, z) grid, free space or a periodic box (mobility only, Fourier RPY).
+
+    Sources: ``f - kT grad rho`` (3) and rho (slip of the neighbours, ``pi^(T)(r) . V(p)``).
+    """
+
+    def __init__(self, fluid, *, kT: float, grid, orientation=(0.0, 0.0, 1.0), closure="mean_field", slip=None,
+                 supersample: int = 2):
+        self.closure = get(closure)
+        if not (np.isfinite(kT) and kT > 0):
+            raise ValueError(f"kT must be a positive finite number, got {kT!r}")
+        p = np.asarray(orientation, float)
+        if p.shape != (3,) or not np.linalg.norm(p) > 0:
+            raise ValueError(f"orientation must be a non-zero 3-vector, got {orientation!r}")
+        self.p = p / np.linalg.norm(p)
+        self.kT = float(kT)
+        self.b, self.eta, self.mu_t = float(fluid.radius), float(fluid.viscosity), float(fluid.mu_t)
+        self.slip = _check_slip(slip)
+        self.shape, self.spacing = tuple(grid.shape), tuple(grid.discretization)
+        self.periodic = all(grid.periodic)
+        if any(grid.periodic) and not self.periodic:
+            raise ValueError("mixed periodic and free axes are not supported: all periodic or none")
+        if self.periodic and (self.slip or not isinstance(self.closure, type(get("mean_field")))):
+            raise ValueError("periodic boxes support the mean-field mobility term only (Fourier RPY)")
+        if not self.closure.hydrodynamic:
+            self.conv = None
+            return
+        if self.periodic:
+            self.conv = Convolution(self._fourier, self.shape, self.spacing, periodic=True)
+        else:
+            self.conv = Convolution(lambda r: _supersampled(self._kernel, r, self.spacing, int(supersample)),
+                                    self.shape, self.spacing)
+
+    def _kernel(self, r):
+        tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, self.closure, self.mu_t)
+        k = np.zeros(r.shape[:-1] + (3, 7))
+        k[..., :, 0:3] = tt
+        k[..., :, 3:6] = -self.kT * brown
+        if self.slip:
+            u, _ = _slip_velocity(r, self.p, self.slip, self.b)
+            gslip = np.ones(r.shape[:-1]) if self.closure.overlaps else self.closure.g(np.linalg.norm(r, axis=-1),
+                                                                                       self.b)
+            k[..., :, 6] = gslip[..., None] * u
+        return k
+
+    def _fourier(self, k):
+        m = rpy_fourier(k, self.b, self.eta)
+        out = np.zeros(k.shape[:-1] + (3, 4), complex)
+        out[..., :, 0:3] = m
+        # Brownian part in Fourier: -kT M^(k) . (i k rho^), the gradient spectral
+        out[..., :, 3] = -self.kT * np.einsum("...ab,...b->...a", m, 1j * k)
+        return out
+
+    def sources(self, rho, force=None):
+        """Source fields: ``f, f - kT grad rho``-kernel inputs ``[f (3), grad rho (3), rho]`` (free space) or
+        ``[f (3), rho]`` (periodic, spectral gradient)."""
+        rho = np.asarray(rho, float)
+        if rho.shape != self.shape:
+            raise ValueError(f"rho must have the grid shape {self.shape}, got {rho.shape}")
+        f = np.zeros((3,) + rho.shape) if force is None else np.asarray(force, float) * rho
+        if self.periodic:
+            return np.concatenate([f, rho[None]])
+        return np.concatenate([f, np.stack(_gradient(rho, self.spacing)), rho[None]])
+
+    def velocity(self, rho, force=None):
+        """``U`` (3, nx, ny, nz) at cell centres for the number density rho (nx, ny, nz)."""
+        if self.conv is None:
+            return np.zeros((3,) + self.shape)
+        return self.conv(self.sources(rho, force))
+
+
+def rpy_fourier(k, b, eta):
+    """Fourier transform of the RPY tensor with its overlap form, ``(sin kb/kb)^2 (I - k k/k^2)/(eta k^2)``
+    (..., 3, 3); 0 at k = 0 (zero mean flow). Transverse: ``k . M^(k) = 0`` exactly."""
+    k = np.asarray(k, float)
+    k2 = np.einsum("...a,...a->...", k, k)
+    kk = np.sqrt(k2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(kk > 0, np.sin(kk * b) / (kk * b), 1.0)
+        proj = np.eye(3) - k[..., :, None] * k[..., None, :] / np.where(k2 > 0, k2, 1.0)[..., None, None]
+        m = (s**2 / np.where(k2 > 0, eta * k2, np.inf))[..., None, None] * proj
+    return np.where((k2 > 0)[..., None, None], m, 0.0)

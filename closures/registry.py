@@ -1,0 +1,148 @@
+"""Pair closures ``c2(1, 2) = c1(1) c1(2) g(1, 2)`` of the BBGKY hierarchy, registered by name.
+
+=================  ===========================================================================
+name               closure
+=================  ===========================================================================
+ideal              no two-body term (the one-body equation alone)
+mean_field         ``g = 1`` (slip kernels, which have no overlap form, are cut at ``r < 2b``)
+excluded_volume    ``g = Theta(r - 2b)``: hard spheres at low density
+tabulated          ``g(r)`` from a table (file or ensemble estimate), 1 beyond its last point
+effective_speed    no pair flows; the local speed ``v(rho) = v0 (1 - rho/rho*)`` (Bialke, Loewen,
+                   Speck, EPL 101, 20002 (2013)) for motility-induced phase separation
+=================  ===========================================================================
+
+The steric part follows from ``g`` by the Boltzmann identity ``F_12 g = kT grad_1 g`` (exact when
+``g = exp(-U/kT)``, i.e. at low density; :mod:`closures.pair`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+__all__ = ["Closure", "get", "names", "register", "Ideal", "MeanField", "ExcludedVolume", "Tabulated",
+           "EffectiveSpeed"]
+
+_REGISTRY: dict[str, type] = {}
+
+
+def register(cls):
+    """Class decorator: make a closure available to :func:`get` under ``cls.name``."""
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def names() -> list[str]:
+    """Registered closure names."""
+    return sorted(_REGISTRY)
+
+
+def get(name: str, **params) -> "Closure":
+    """The closure called ``name`` with its parameters (e.g. ``get("tabulated", r=..., g=...)``)."""
+    if isinstance(name, Closure):
+        return name
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown closure {name!r}; valid: {names()}")
+    return _REGISTRY[name](**params)
+
+
+@dataclasses.dataclass(frozen=True)
+class Closure:
+    """Base: ``g(r, b)`` of the pair density; ``hydrodynamic`` says whether the neighbours' flows act."""
+
+    name = "closure"
+    hydrodynamic = True
+    #: whether g = 1 inside the overlap r < 2b (then the regularised overlap forms are used there)
+    overlaps = False
+
+    def g(self, r, b):
+        raise NotImplementedError
+
+    def speed_factor(self, rho):
+        """Factor multiplying the self-propulsion speed (1 unless a local closure says otherwise)."""
+        return np.ones_like(np.asarray(rho, float))
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class Ideal(Closure):
+    name = "ideal"
+    hydrodynamic = False
+
+    def g(self, r, b):
+        return np.zeros_like(np.asarray(r, float))
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class MeanField(Closure):
+    name = "mean_field"
+    overlaps = True
+
+    def g(self, r, b):
+        return np.ones_like(np.asarray(r, float))
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class ExcludedVolume(Closure):
+    name = "excluded_volume"
+
+    def g(self, r, b):
+        return (np.asarray(r, float) >= 2 * b).astype(float)
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class Tabulated(Closure):
+    """``g(r)`` linearly interpolated in a table ``(r, g)`` (increasing r >= 0, g >= 0), 1 beyond the
+    last point; ``Tabulated.from_file(path)`` reads two columns (text) or datasets ``r``, ``g`` (HDF5)."""
+
+    r: tuple = ()
+    g_values: tuple = ()
+    name = "tabulated"
+
+    def __init__(self, r=None, g=None):
+        r = np.asarray(r if r is not None else [], float)
+        g = np.asarray(g if g is not None else [], float)
+        if r.ndim != 1 or r.shape != g.shape or r.size < 2:
+            raise ValueError(f"tabulated g needs 1D arrays r and g of equal length >= 2, got {r.shape}, {g.shape}")
+        if np.any(np.diff(r) <= 0) or r[0] < 0 or not np.all(np.isfinite(g)) or np.any(g < 0):
+            raise ValueError("tabulated g needs increasing r >= 0 and finite g >= 0")
+        object.__setattr__(self, "r", tuple(r))
+        object.__setattr__(self, "g_values", tuple(g))
+
+    @classmethod
+    def from_file(cls, path):
+        path = str(path)
+        if path.endswith((".h5", ".hdf5")):
+            import h5py
+
+            with h5py.File(path, "r") as f:
+                return cls(f["r"][()], f["g"][()])
+        data = np.loadtxt(path)
+        return cls(data[:, 0], data[:, 1])
+
+    def g(self, r, b):
+        return np.interp(np.asarray(r, float), self.r, self.g_values, right=1.0)
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class EffectiveSpeed(Closure):
+    """``v(rho) = v0 (1 - rho/rho_star)``, clipped at 0 (``rho`` the number density of the geometry)."""
+
+    rho_star: float = 1.0
+    name = "effective_speed"
+    hydrodynamic = False
+
+    def __post_init__(self):
+        if not (np.isfinite(self.rho_star) and self.rho_star > 0):
+            raise ValueError(f"rho_star must be a positive finite density, got {self.rho_star!r}")
+
+    def g(self, r, b):
+        return np.zeros_like(np.asarray(r, float))
+
+    def speed_factor(self, rho):
+        return np.clip(1.0 - np.asarray(rho, float) / self.rho_star, 0.0, None)

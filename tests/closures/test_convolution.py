@@ -1,0 +1,102 @@
+"""FFT convolutions against direct sums and exact periodic results."""
+
+import numpy as np
+import pytest
+
+from closures.convolution import Convolution, direct_sum, fft_floor, offsets
+from closures.pair import rpy_fourier
+from particles.greens import unbounded as gu
+
+B, ETA = 1.0, 1 / (6 * np.pi)
+
+
+def _mu(r):
+    rr = np.linalg.norm(r, axis=-1)[..., None]
+    return gu.mu_tt(np.where(rr > 0, r, [1e-9, 0, 0]), B, ETA)
+
+
+@pytest.mark.parametrize("shape, h", [((7, 6), (0.7, 0.9)), ((5, 4, 6), (0.8, 0.6, 0.7))])
+def test_fft_equals_direct_sum(shape, h):
+    s = np.random.default_rng(1).normal(size=(3,) + shape)
+    conv = Convolution(_mu, shape, h)
+    u, ref = conv(s), direct_sum(_mu, s, h)
+    assert u.shape == (3,) + shape
+    assert np.abs(u - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_fft_equals_direct_sum_rectangular_kernel():
+    """n_out != n_in, a kernel that is not symmetric in r (odd part: the rotlet-like mu^RT)."""
+    def k(r):
+        rr = np.linalg.norm(r, axis=-1)[..., None]
+        return gu.mu_rt(np.where(rr > 0, r, [1e-9, 0, 0]), B, ETA)[..., :2, :]
+    s = np.random.default_rng(2).normal(size=(3, 6, 5, 4))
+    conv = Convolution(k, (6, 5, 4), (0.5, 0.7, 0.9))
+    ref = direct_sum(k, s, (0.5, 0.7, 0.9))
+    assert conv.n_out == 2 and np.abs(conv(s) - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_offsets_cover_every_pair_once():
+    r = offsets((4, 3), (1.0, 2.0))
+    assert r.shape == (8, 6, 3)
+    assert sorted(set(r[:, 0, 0])) == [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, 4.0]
+    assert np.all(r[..., 2] == 0)
+
+
+def test_periodic_single_fourier_mode():
+    """A force density F cos(k.x) gives u = M^(k) F cos(k.x) exactly (one mode of the box)."""
+    n, L = 16, 12.0
+    h = L / n
+    x = (np.arange(n) + 0.5) * h
+    X, Y, Z = np.meshgrid(x, x, x, indexing="ij")
+    k = 2 * np.pi / L * np.array([2.0, 1.0, 0.0])
+    f = np.array([0.3, -1.0, 0.5])
+    wave = np.cos(k[0] * X + k[1] * Y + k[2] * Z)
+    s = f[:, None, None, None] * wave
+    conv = Convolution(lambda q: rpy_fourier(q, B, ETA), (n, n, n), (h, h, h), periodic=True)
+    want = (rpy_fourier(k, B, ETA) @ f)[:, None, None, None] * wave
+    assert np.abs(conv(s) - want).max() < 1e-13 * np.abs(want).max()
+
+
+def test_rpy_fourier_transverse_and_oseen_limit():
+    k = np.random.default_rng(3).normal(size=(50, 3))
+    m = rpy_fourier(k, B, ETA)
+    assert np.abs(np.einsum("na,nab->nb", k, m)).max() < 1e-14 * np.abs(m).max()
+    small = 1e-4 * k
+    oseen = (np.eye(3) - np.einsum("na,nb->nab", small, small) / (small**2).sum(-1)[:, None, None]) / (
+        ETA * (small**2).sum(-1)[:, None, None])
+    assert np.allclose(rpy_fourier(small, B, ETA), oseen, rtol=1e-7)
+
+
+def test_periodic_self_mobility_is_hasimoto():
+    """A point force in a periodic box moves with mu_T (1 - 2.837297 b/L + 4 pi b^3/(3 L^3)) (Hasimoto 1959):
+    the box integral of the periodic RPY kernel at r = 0. The k sum is truncated at the grid's Nyquist cube,
+    an error ~ 1/(k_max b) ~ h: it halves with h, and the Richardson extrapolation hits the exact value."""
+    L = 10.0
+    mu_t = 1 / (6 * np.pi * ETA * B)
+    want = mu_t * (1 - 2.837297 * B / L + 4 * np.pi * B**3 / (3 * L**3))
+    err = []
+    for n in (32, 64):
+        h = L / n
+        s = np.zeros((3, n, n, n))
+        s[0, 0, 0, 0] = 1.0 / h**3  # unit force in one cell
+        conv = Convolution(lambda q: rpy_fourier(q, B, ETA), (n, n, n), (h, h, h), periodic=True)
+        err.append(conv(s)[0, 0, 0, 0] / want - 1)
+    assert 1.9 < err[0] / err[1] < 2.1
+    assert abs(2 * err[1] - err[0]) < 1e-3
+    assert abs(want / mu_t - 1) > 0.2  # the finite-size correction (28 %) is resolved
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="shape"):
+        Convolution(_mu, (4,), (1.0,))
+    with pytest.raises(ValueError, match="spacings"):
+        Convolution(_mu, (4, 4), (1.0, -1.0))
+    with pytest.raises(ValueError, match="not finite"):
+        Convolution(lambda r: gu.mu_tt(r, B, ETA, regularize=False), (4, 4), (1.0, 1.0))
+    conv = Convolution(_mu, (4, 4), (1.0, 1.0))
+    with pytest.raises(ValueError, match="sources must have shape"):
+        conv(np.zeros((2, 4, 4)))
+
+
+def test_fft_floor_is_positive():
+    assert 0 < fft_floor((16, 16), 2, 3, repeat=2) < 1.0

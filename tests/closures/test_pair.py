@@ -1,0 +1,166 @@
+"""The two-body term under product closures: particle-core far fields, the Brownian identities, the
+excluded-volume contact term."""
+
+import numpy as np
+import pde
+import pytest
+
+import particles
+from closures.pair import FixedOrientationPair, MonolayerPair
+from particles.greens import unbounded as gu
+from particles.quadrature import sphere_quadrature
+from smolu.abp2d import make_grid
+
+FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (6 * np.pi))
+B = 1.0
+SLIP = {"V2s": -0.7, "V3t": 1.3, "V3a": 0.4, "V3s": 0.9, "V4a": -0.5}
+
+
+def test_monolayer_single_neighbour_equals_particle_core():
+    """c1 = one particle in one cell (orientation theta_k, force F, torque T): the pair velocity at another cell
+    is the rigid-body motion of the receiver in the two-sphere problem of particles.Unbounded (all modes)."""
+    h = 1.5
+    grid = make_grid((0, 9 * h), (0, 8 * h), (9, 8, 8))
+    pair = MonolayerPair(FLUID, kT=1e-12, grid=grid, closure="mean_field", slip=SLIP, supersample=1)
+    i0, j0, k0 = 2, 3, 3
+    c = np.zeros(grid.shape)
+    dv = np.prod(grid.discretization)
+    c[i0, j0, k0] = 1.0 / dv
+    F = np.array([0.8, -0.3])
+    T = 0.6
+    force = np.zeros((2,) + grid.shape[:2])
+    force[:, i0, j0] = F
+    tau = np.zeros(grid.shape[:2])
+    tau[i0, j0] = T / (h * h)  # torque density of one particle with torque T
+    u, w = pair.velocities(c, force, tau)
+    xc, yc, tc = grid.axes_coords
+    p0 = np.array([np.cos(tc[k0]), np.sin(tc[k0]), 0.0])
+    for i1, j1 in [(7, 3), (6, 7), (2, 7), (8, 0)]:
+        pos = np.array([[xc[i1], yc[j1], 0.0], [xc[i0], yc[j0], 0.0]])
+        modes = particles.SlipModes.uniaxial(np.array([p0, p0]), **SLIP)
+        V, W = FLUID.rigid_body_motion(pos, forces=np.array([[0, 0, 0], [F[0], F[1], 0]]),
+                                       torques=np.array([[0, 0, 0], [0, 0, T]]), modes=modes)
+        assert np.allclose(u[:, i1, j1], V[0, :2], rtol=1e-10, atol=1e-13)
+        assert np.isclose(w[i1, j1], W[0, 2], rtol=1e-10, atol=1e-13)
+        assert abs(V[0, :2]).max() > 1e-3  # a non-trivial velocity
+
+
+def _gaussian3d(n, L, sigma, centre=(0.0, 0.0, 0.0)):
+    grid = pde.CartesianGrid([(-L, L)] * 3, [n] * 3)
+    X = np.meshgrid(*grid.axes_coords, indexing="ij")
+    r2 = sum((x - c0) ** 2 for x, c0 in zip(X, centre))
+    return grid, np.exp(-r2 / (2 * sigma**2)), X
+
+
+def test_bulk_brownian_term_vanishes_for_mean_field():
+    """g = 1 in bulk 3D: -kT mu^TT * grad rho = kT (div mu) * rho = 0 (Donev & Vanden-Eijnden 2014). On the grid it
+    is a discretisation error: it falls ~h^2 and is far below the excluded-volume term of the same density."""
+    sizes = []
+    for n in (12, 24):
+        grid, rho, _ = _gaussian3d(n, 5.0, 1.2)
+        u_mf = FixedOrientationPair(FLUID, kT=1.0, grid=grid, closure="mean_field").velocity(rho)
+        u_ev = FixedOrientationPair(FLUID, kT=1.0, grid=grid, closure="excluded_volume").velocity(rho)
+        sizes.append(np.abs(u_mf).max() / np.abs(u_ev).max())
+    assert sizes[1] < 0.02
+    assert sizes[0] / sizes[1] > 3.0
+
+
+def test_periodic_brownian_term_vanishes_identically():
+    """Periodic box, spectral gradient: k . M^(k) = 0 makes the mean-field Brownian term zero to round-off."""
+    n = 16
+    grid = pde.CartesianGrid([(0, 12.0)] * 3, [n] * 3, periodic=True)
+    rho = 1 + np.random.default_rng(4).random((n, n, n))
+    pair = FixedOrientationPair(FLUID, kT=1.0, grid=grid, closure="mean_field")
+    u = pair.velocity(rho)
+    # the same density as a force density (f = rho e_x) gives velocities of order mu_T L rho: the scale
+    scale = np.abs(pair.velocity(rho, force=np.array([1.0, 0, 0])[:, None, None, None]
+                                 * np.ones((3, n, n, n)))).max()
+    assert np.abs(u).max() < 1e-13 * scale
+
+
+def test_excluded_volume_contact_term():
+    """g = Theta(r - 2b): the pair velocity of a force-free density is the contact integral
+    U(R) = kT (2b)^2 [mu_T - n.mu^TT(2b n).n] Oint n rho(R - 2b n) dOmega (steric push through the self mobility,
+    hydrodynamic pull-back through mu_12), evaluated by sphere quadrature; the grid converges to it."""
+    nodes, weights = sphere_quadrature(24)
+    a_c = gu.mu_tt(np.array([0, 0, 2 * B]), B, FLUID.viscosity)[2, 2]  # n . mu(2b n) . n
+    pref = 1.0 * (2 * B) ** 2 * (FLUID.mu_t - a_c)
+    sigma, centre = 1.2, (0.3, -0.2, 0.1)
+    errs = []
+    for n in (16, 32):
+        grid, rho, X = _gaussian3d(n, 5.0, sigma, centre)
+        u = FixedOrientationPair(FLUID, kT=1.0, grid=grid, closure="excluded_volume", supersample=3).velocity(rho)
+        cells = [(n // 2 + n // 8, n // 2, n // 2), (n // 2, n // 2 - n // 8, n // 2 + n // 16)]
+        err = 0.0
+        for idx in cells:
+            R = np.array([x[idx] for x in X])
+            q = R[None, :] - 2 * B * nodes
+            rq = np.exp(-((q - centre) ** 2).sum(-1) / (2 * sigma**2))
+            want = pref * (weights[:, None] * nodes * rq[:, None]).sum(0)
+            err = max(err, np.abs(u[(slice(None),) + idx] - want).max() / np.abs(want).max())
+        errs.append(err)
+    assert errs[1] < 0.03
+    assert errs[1] < errs[0]
+
+
+def test_monolayer_brownian_term_is_the_in_plane_divergence():
+    """In a monolayer the in-plane block of mu^TT is compressible: -kT mu * grad rho = -kT (div_2D mu) * rho with
+    div_2D mu = (a' + c' + c/r) n (derived in docs/conventions.md), not zero."""
+    n, L = 40, 8.0
+    grid = make_grid((-L, L), (-L, L), (n, n, 4))
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    rho = np.exp(-(x**2 + y**2) / (2 * 1.5**2))
+    c = np.repeat(rho[:, :, None], 4, axis=2) / (2 * np.pi)
+    pair = MonolayerPair(FLUID, kT=1.0, grid=grid, closure="mean_field", supersample=1)
+    u, _ = pair.velocities(c)
+    eta = FLUID.viscosity
+    xi, yj = x[:, :1] - x[:, 0][None, :, None].squeeze(-1), None
+    h = grid.discretization[0]
+    # direct sum of the divergence kernel at a few cells
+    pts = np.stack([x.ravel(), y.ravel()], -1)
+    for (i, j) in [(n // 2 + 3, n // 2), (n // 2 - 5, n // 2 + 4)]:
+        d = np.array([x[i, j], y[i, j]])[None, :] - pts
+        r = np.linalg.norm(d, axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            far = -(1 / r**2 - 2 * B**2 / r**4) / (8 * np.pi * eta)
+            near = -np.ones_like(r) / (64 * np.pi * eta * B**2)
+            mag = np.where(r >= 2 * B, far, near)
+            nvec = np.where(r[:, None] > 0, d / r[:, None], 0.0)
+        want = -1.0 * (mag[:, None] * nvec * rho.ravel()[:, None]).sum(0) * h * h
+        assert np.allclose(u[:, i, j], want, rtol=0.03, atol=0.01 * np.abs(want).max())
+        assert np.abs(want).max() > 1e-3
+    del xi, yj
+
+
+def test_passive_boltzmann_density_has_no_pair_flow():
+    """Passive spheres in a trap at equilibrium: f - kT grad rho = 0, so the mean-field pair velocity vanishes
+    (hydrodynamics does not change equilibrium); on the grid only at the O(h^2) of the discrete gradient."""
+    n, L, k, kT = 48, 6.0, 1.0, 1.0
+    grid = make_grid((-L, L), (-L, L), (n, n, 4))
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    rho = np.exp(-k * (x**2 + y**2) / (2 * kT))
+    c = np.repeat(rho[:, :, None], 4, axis=2) / (2 * np.pi)
+    force = np.stack([-k * x, -k * y])
+    pair = MonolayerPair(FLUID, kT=kT, grid=grid, closure="mean_field", supersample=1)
+    u, w = pair.velocities(c, force)
+    u_force, _ = MonolayerPair(FLUID, kT=1e-12, grid=grid, closure="mean_field", supersample=1).velocities(c, force)
+    assert np.abs(u).max() < 0.01 * np.abs(u_force).max()
+    assert np.abs(w).max() < 0.01 * np.abs(u_force).max()
+
+
+def test_bad_input():
+    grid = make_grid((0, 4), (0, 4), (4, 4, 4))
+    with pytest.raises(ValueError, match="unknown closure"):
+        MonolayerPair(FLUID, kT=1.0, grid=grid, closure="hypernetted")
+    with pytest.raises(ValueError, match="unknown slip"):
+        MonolayerPair(FLUID, kT=1.0, grid=grid, slip={"V1s": 1.0})
+    with pytest.raises(ValueError, match="kT"):
+        MonolayerPair(FLUID, kT=0.0, grid=grid)
+    with pytest.raises(ValueError, match="periodic"):
+        MonolayerPair(FLUID, kT=1.0, grid=make_grid((0, 4), (0, 4), (4, 4, 4), periodic=(True, False)))
+    pair = MonolayerPair(FLUID, kT=1.0, grid=grid)
+    with pytest.raises(ValueError, match="grid shape"):
+        pair.velocities(np.zeros((4, 4, 5)))
+    g3 = pde.CartesianGrid([(0, 4)] * 3, [4] * 3, periodic=[True, True, False])
+    with pytest.raises(ValueError, match="mixed periodic"):
+        FixedOrientationPair(FLUID, kT=1.0, grid=g3)
