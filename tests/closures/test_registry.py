@@ -1,0 +1,44 @@
+"""Closures by name."""
+
+import numpy as np
+import pytest
+
+from closures import registry
+
+
+def test_names_and_unknown():
+    assert registry.names() == ["effective_speed", "excluded_volume", "ideal", "mean_field", "tabulated"]
+    with pytest.raises(ValueError, match=r"unknown closure 'kirkwood'; valid: \['effective_speed'"):
+        registry.get("kirkwood")
+
+
+def test_pair_functions():
+    r = np.array([0.0, 1.5, 2.0, 3.0])
+    assert np.array_equal(registry.get("mean_field").g(r, 1.0), np.ones(4))
+    assert np.array_equal(registry.get("excluded_volume").g(r, 1.0), [0, 0, 1, 1])
+    assert not registry.get("ideal").hydrodynamic
+    tab = registry.get("tabulated", r=[0.0, 2.0, 2.5], g=[0.0, 2.0, 1.2])
+    assert np.allclose(tab.g(np.array([1.0, 2.25, 10.0]), 1.0), [1.0, 1.6, 1.0])
+    es = registry.get("effective_speed", rho_star=2.0)
+    assert np.allclose(es.speed_factor(np.array([0.0, 1.0, 3.0])), [1.0, 0.5, 0.0])
+
+
+def test_tabulated_from_files(tmp_path):
+    import h5py
+
+    r, g = np.linspace(0, 4, 9), np.linspace(0, 1, 9)
+    np.savetxt(tmp_path / "g.txt", np.stack([r, g], 1))
+    with h5py.File(tmp_path / "g.h5", "w") as f:
+        f["r"], f["g"] = r, g
+    for name in ("g.txt", "g.h5"):
+        t = registry.Tabulated.from_file(tmp_path / name)
+        assert np.allclose(t.g(np.array([1.0, 3.0]), 1.0), [0.25, 0.75])
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="equal length"):
+        registry.get("tabulated", r=[0.0, 1.0], g=[1.0])
+    with pytest.raises(ValueError, match="increasing"):
+        registry.get("tabulated", r=[1.0, 0.5], g=[1.0, 1.0])
+    with pytest.raises(ValueError, match="rho_star"):
+        registry.get("effective_speed", rho_star=-1.0)
