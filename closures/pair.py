@@ -185,27 +185,31 @@ class MonolayerPair:
         kern = lambda r: _supersampled(self._kernel, r, self.spacing, sub)  # noqa: E731
         self.conv = Convolution(kern, self.shape, self.spacing, periodic=False)
 
-    def sources(self, c, force=None, torque_density=None):
+    def sources(self, c, force=None, torque_density=None, rho=None):
         """Source fields (n_in, nx, ny) from c1 (nx, ny, nt), the external force at the cell centres (2, nx, ny)
         (independent of theta: ``f = F rho``) and the torque density ``tau_z = Int T_z c1 dtheta`` (nx, ny)."""
         ht = self.ht
         c = np.asarray(c, float)
         if c.shape != self.shape + (len(self._phi_theta),):
             raise ValueError(f"c must have the grid shape {self.shape + (len(self._phi_theta),)}, got {c.shape}")
-        rho = c.sum(axis=2) * ht
-        f = np.zeros((2,) + rho.shape) if force is None else np.asarray(force, float) * rho
-        tau = np.zeros_like(rho) if torque_density is None else np.broadcast_to(torque_density, rho.shape)
-        grad = np.stack(_gradient(rho, self.spacing))
-        parts = [f, grad, tau[None]]
-        if len(self._phi):
-            parts.append(np.einsum("ijk,hk->hij", c, self._phi) * ht)
-        return np.concatenate(parts, axis=0)
+        rho = c.sum(axis=2) * ht if rho is None else rho
+        out = np.empty((self.conv.n_in,) + rho.shape)
+        if force is None:
+            out[0:2] = 0.0
+        else:
+            np.multiply(force, rho, out=out[0:2])
+        out[2:4] = _gradient(rho, self.spacing)
+        out[4] = 0.0 if torque_density is None else torque_density
+        if len(self._phi):  # theta harmonics by one matrix product
+            out[5:] = (c.reshape(-1, c.shape[2]) @ (self._phi.T * ht)).T.reshape((-1,) + rho.shape)
+        return out
 
-    def velocities(self, c, force=None, torque_density=None):
-        """``(U (2, nx, ny), W_z (nx, ny))`` at cell centres for c1 (nx, ny, nt) [velocity, 1/time]."""
+    def velocities(self, c, force=None, torque_density=None, rho=None):
+        """``(U (2, nx, ny), W_z (nx, ny))`` at cell centres for c1 (nx, ny, nt) [velocity, 1/time]
+        (``rho = Int c1 dtheta`` may be passed if already computed)."""
         if self.conv is None:
             return np.zeros((2,) + self.shape), np.zeros(self.shape)
-        out = self.conv(self.sources(c, force, torque_density))
+        out = self.conv(self.sources(c, force, torque_density, rho))
         return out[:2], out[2]
 
 

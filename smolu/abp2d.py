@@ -244,12 +244,17 @@ class ABP2D(LinearFV, pde.PDEBase):
         self._data(grid)
         ht = grid.discretization[2]
         rho = c.sum(axis=2) * ht
-        sx = _to_faces(self.closure.speed_factor(rho), 0, px)
-        sy = _to_faces(self.closure.speed_factor(rho), 1, py)
-        if self._pair is None:
-            return sx, sy, np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)), np.zeros((nx, ny))
-        tau = np.einsum("ijk,jk->ij", c, self.external_torque(grid)) * ht
-        u, w = self._pair.velocities(c, self.external_force(grid), tau)
+        if self._pair is None:  # a local closure: the speed factor alone
+            factor = self.closure.speed_factor(rho)
+            return (_to_faces(factor, 0, px), _to_faces(factor, 1, py), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)),
+                    np.zeros((nx, ny)))
+        key = ("pair", id(grid))
+        if key not in self._cache:
+            self._cache[key] = (np.ones((nx + 1, ny)), np.ones((nx, ny + 1)), self.external_force(grid),
+                                self.external_torque(grid))
+        sx, sy, force, torque = self._cache[key]
+        tau = (c * torque[None]).sum(axis=2) * ht if self.wall_torque else self.torque * rho
+        u, w = self._pair.velocities(c, force, tau, rho=rho)
         return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), w
 
     def _check_resolution(self, grid):

@@ -1,0 +1,73 @@
+"""Benchmark: the two-body (closure) term per right-hand side against the FFTs it needs.
+
+* 3D, fixed orientation (closures.pair.FixedOrientationPair, mean field, 2s slip): 64^3 cells;
+* monolayer (closures.pair.MonolayerPair, mean field, 2s + 3t slip, torque): 128 x 128 x 64 (x, y, theta).
+
+The floor is the cost of the same number of forward and inverse real FFTs on the same padded grid
+(closures.convolution.fft_floor), measured in the same run; the ratio is what the moments, the kernel
+contraction and the face averaging add.
+
+Run: python bench/bench_closure.py
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pde
+
+import particles
+from closures.convolution import fft_floor
+from closures.pair import FixedOrientationPair, MonolayerPair
+from smolu.abp2d import ABP2D, make_grid
+
+
+def best(fn, reps=5):
+    fn()
+    out = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return min(out)
+
+
+def main():
+    fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
+    rng = np.random.default_rng(0)
+
+    grid = pde.CartesianGrid([(-16, 16)] * 3, [64] * 3)
+    t0 = time.perf_counter()
+    pair = FixedOrientationPair(fluid, kT=1.0, grid=grid, closure="mean_field", slip={"V2s": 1.0}, supersample=1)
+    setup = time.perf_counter() - t0
+    rho = rng.random(grid.shape)
+    force = np.zeros((3,) + grid.shape)
+    force[2] = -1.0
+    t = best(lambda: pair.velocity(rho, force))
+    floor = fft_floor(grid.shape, pair.conv.n_in, pair.conv.n_out)
+    print(f"3D fixed orientation 64^3: pair term {t * 1e3:7.1f} ms, FFT floor ({pair.conv.n_in} fwd + "
+          f"{pair.conv.n_out} inv on 128^3) {floor * 1e3:7.1f} ms: {t / floor:.2f}x floor; kernel setup {setup:.1f} s",
+          flush=True)
+
+    grid = make_grid((-32, 32), (-32, 32), (128, 128, 64))
+    eq = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1, closure="mean_field",
+               slip={"V2s": 1.0, "V3t": 0.5}, supersample=1)
+    state = pde.ScalarField(grid, rng.random(grid.shape))
+    t0 = time.perf_counter()
+    eq.pair_fields(state.data, grid)
+    setup = time.perf_counter() - t0
+    t_pair = best(lambda: eq.pair_fields(state.data, grid))
+    conv = eq._pair.conv
+    floor = fft_floor(grid.shape[:2], conv.n_in, conv.n_out)
+    rhs = eq.make_evolution_rate(state, None)
+    t_rhs = best(lambda: rhs(state.data))
+    lin = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1).make_evolution_rate(state, None)
+    t_lin = best(lambda: lin(state.data))
+    print(f"monolayer 128x128x64: pair fields {t_pair * 1e3:7.1f} ms, FFT floor ({conv.n_in} fwd + {conv.n_out} inv "
+          f"on 256^2) {floor * 1e3:6.2f} ms: {t_pair / floor:.2f}x floor; whole RHS {t_rhs * 1e3:.1f} ms vs one-body "
+          f"RHS {t_lin * 1e3:.1f} ms; setup {setup:.1f} s", flush=True)
+
+
+if __name__ == "__main__":
+    main()
