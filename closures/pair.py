@@ -210,6 +210,8 @@ class MonolayerPair:
         if self.conv is None:
             return np.zeros((2,) + self.shape), np.zeros(self.shape)
         out = self.conv(self.sources(c, force, torque_density, rho))
+        if self.closure.pair_factor != 1.0:
+            out *= self.closure.pair_factor
         return out[:2], out[2]
 
 
@@ -298,7 +300,7 @@ class FixedOrientationPair:
         """``U`` (3, nx, ny, nz) at cell centres for the number density rho (nx, ny, nz)."""
         if self.conv is None:
             return np.zeros((3,) + self.shape)
-        return self.conv(self.sources(rho, force))
+        return self.closure.pair_factor * self.conv(self.sources(rho, force))
 
 
 def rpy_fourier(k, b, eta):

@@ -11,6 +11,8 @@ effective_speed    no pair flows; the local speed ``v(rho) = v0 (1 - rho/rho*)``
                    Speck, EPL 101, 20002 (2013)) for motility-induced phase separation
 =================  ===========================================================================
 
+``mean_field``, ``excluded_volume`` and ``tabulated`` take ``n_particles=N`` for a closed system of N
+particles: ``c2`` then integrates to ``(N - 1) c1`` and the pair term carries ``(N - 1)/N``.
 The steric part follows from ``g`` by the Boltzmann identity ``F_12 g = kT grad_1 g`` (exact when
 ``g = exp(-U/kT)``, i.e. at low density; :mod:`closures.pair`).
 """
@@ -59,6 +61,17 @@ class Closure:
     def g(self, r, b):
         raise NotImplementedError
 
+    @property
+    def pair_factor(self) -> float:
+        """``(N - 1)/N`` for a closed system of ``n_particles`` (``Int c2 d2 = (N - 1) c1``), 1 when unset."""
+        n = getattr(self, "n_particles", None)
+        return 1.0 if n is None else 1.0 - 1.0 / n
+
+    def _check_n(self):
+        n = getattr(self, "n_particles", None)
+        if n is not None and not (isinstance(n, (int, np.integer)) and n >= 2):
+            raise ValueError(f"n_particles must be an int >= 2 (or None for an open system), got {n!r}")
+
     def speed_factor(self, rho):
         """Factor multiplying the self-propulsion speed (1 unless a local closure says otherwise)."""
         return np.ones_like(np.asarray(rho, float))
@@ -77,8 +90,12 @@ class Ideal(Closure):
 @register
 @dataclasses.dataclass(frozen=True)
 class MeanField(Closure):
+    n_particles: int | None = None
     name = "mean_field"
     overlaps = True
+
+    def __post_init__(self):
+        self._check_n()
 
     def g(self, r, b):
         return np.ones_like(np.asarray(r, float))
@@ -87,7 +104,11 @@ class MeanField(Closure):
 @register
 @dataclasses.dataclass(frozen=True)
 class ExcludedVolume(Closure):
+    n_particles: int | None = None
     name = "excluded_volume"
+
+    def __post_init__(self):
+        self._check_n()
 
     def g(self, r, b):
         return (np.asarray(r, float) >= 2 * b).astype(float)
@@ -101,9 +122,12 @@ class Tabulated(Closure):
 
     r: tuple = ()
     g_values: tuple = ()
+    n_particles: int | None = None
     name = "tabulated"
 
-    def __init__(self, r=None, g=None):
+    def __init__(self, r=None, g=None, n_particles=None):
+        object.__setattr__(self, "n_particles", n_particles)
+        self._check_n()
         r = np.asarray(r if r is not None else [], float)
         g = np.asarray(g if g is not None else [], float)
         if r.ndim != 1 or r.shape != g.shape or r.size < 2:

@@ -164,3 +164,13 @@ def test_bad_input():
     g3 = pde.CartesianGrid([(0, 4)] * 3, [4] * 3, periodic=[True, True, False])
     with pytest.raises(ValueError, match="mixed periodic"):
         FixedOrientationPair(FLUID, kT=1.0, grid=g3)
+
+
+def test_closed_system_factor_scales_the_pair_term():
+    from closures import registry
+
+    grid = make_grid((-4, 4), (-4, 4), (8, 8, 4))
+    c = np.random.default_rng(0).random(grid.shape)
+    u1, w1 = MonolayerPair(FLUID, kT=1.0, grid=grid, closure="mean_field").velocities(c)
+    u2, w2 = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=registry.get("mean_field", n_particles=5)).velocities(c)
+    assert np.allclose(u2, 0.8 * u1, rtol=1e-14) and np.allclose(w2, 0.8 * w1, rtol=1e-14)

@@ -42,3 +42,12 @@ def test_bad_input():
         registry.get("tabulated", r=[1.0, 0.5], g=[1.0, 1.0])
     with pytest.raises(ValueError, match="rho_star"):
         registry.get("effective_speed", rho_star=-1.0)
+
+
+def test_closed_system_pair_factor():
+    assert registry.get("mean_field").pair_factor == 1.0
+    assert registry.get("mean_field", n_particles=10).pair_factor == 0.9
+    assert registry.get("excluded_volume", n_particles=4).pair_factor == 0.75
+    assert registry.get("tabulated", r=[0, 1], g=[1, 1], n_particles=2).pair_factor == 0.5
+    with pytest.raises(ValueError, match="n_particles"):
+        registry.get("mean_field", n_particles=1)
