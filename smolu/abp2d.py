@@ -351,6 +351,9 @@ class ABP2D(LinearFV, pde.PDEBase):
     def make_evolution_rate(self, state, backend):
         """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel)."""
         grid = state.grid
+        if getattr(grid, "_mesh", None) is not None:
+            raise RuntimeError("ABP2D does not support py-pde's MPI decomposition: its fused kernel needs the whole "
+                               "grid (the fluxes between subgrids would be lost); see docs/scaling.md")
         _, (hx, hy, ht), (px, py), (ax, ay, ex, ey, ut) = self._data(grid)
         dt_, dr_ = self.D_t, self.D_r
         central = self.scheme == "central"

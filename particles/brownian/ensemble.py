@@ -87,7 +87,7 @@ def read_checkpoint(path):
 
 
 def _run(init, step, params, *, positions, orientations, realizations, seed, n_steps, sample_every, checkpoint,
-         checkpoint_every, resume) -> EnsembleResult:
+         checkpoint_every, resume, first_realization=0) -> EnsembleResult:
     times, spos, sori = [], [], []
     state = None
     if checkpoint is not None and resume and pathlib.Path(checkpoint).exists():
@@ -97,7 +97,7 @@ def _run(init, step, params, *, positions, orientations, realizations, seed, n_s
             raise ValueError(f"checkpoint {checkpoint} was written with different parameters {diff}; "
                              "use another file or resume=False")
     if state is None:
-        state = init(positions, orientations, realizations=realizations, seed=seed)
+        state = init(positions, orientations, realizations=realizations, seed=seed, first=first_realization)
     every = [e for e in (sample_every, checkpoint_every if checkpoint is not None else None) if e]
     while state.step < n_steps:
         chunk = n_steps - state.step
@@ -116,43 +116,50 @@ def _run(init, step, params, *, positions, orientations, realizations, seed, n_s
                           np.asarray(sori).reshape((-1,) + shape))
 
 
-def _common_params(fluid, kT, dt, realizations, seed, fields):
-    return dict(kT=float(kT), dt=float(dt), realizations=int(realizations), seed=None if seed is None else int(seed),
-                fields=repr(fields), radius=float(fluid.radius), mu_t=float(fluid.mu_t), mu_r=float(fluid.mu_r),
-                fluid=repr(fluid))
+def _common_params(fluid, kT, dt, realizations, seed, fields, first_realization=0):
+    params = dict(kT=float(kT), dt=float(dt), realizations=int(realizations),
+                  seed=None if seed is None else int(seed), fields=repr(fields), radius=float(fluid.radius),
+                  mu_t=float(fluid.mu_t), mu_r=float(fluid.mu_r), fluid=repr(fluid))
+    if first_realization:  # only when set, so checkpoints of whole runs keep their parameters
+        params["first_realization"] = int(first_realization)
+    return params
 
 
 def run_ideal_ensemble(fluid, *, positions, orientations, realizations: int, n_steps: int, kT: float, dt: float,
                        seed=0, vs: float = 0.0, ws: float = 0.0, fields=None, plane=None, sample_every: int | None = None,
-                       checkpoint=None, checkpoint_every: int | None = None, resume: bool = True) -> EnsembleResult:
+                       checkpoint=None, checkpoint_every: int | None = None, resume: bool = True,
+                       first_realization: int = 0) -> EnsembleResult:
     """Run (or resume) M realizations of the compiled ideal path for ``n_steps`` steps in total.
 
     Samples (positions, orientations) every ``sample_every`` steps (and at the end); writes a
     checkpoint every ``checkpoint_every`` steps and at the end when ``checkpoint`` is a path; with
     ``resume`` an existing checkpoint of the same parameters is continued (different parameters raise
-    ValueError rather than mixing runs).
+    ValueError rather than mixing runs). ``first_realization``: index of the first realization, so that
+    realizations ``first_realization ..`` of a larger run with the same seed are run alone, with the
+    same random streams (how :mod:`.distributed` splits an ensemble into chunks).
     """
-    params = _common_params(fluid, kT, dt, realizations, seed, fields)
+    params = _common_params(fluid, kT, dt, realizations, seed, fields, first_realization)
     params.update(vs=float(vs), ws=float(ws), plane=None if plane is None else list(map(float, plane)))
     init, step = make_ideal_integrator(fluid, kT=kT, dt=dt, vs=vs, ws=ws, fields=fields, plane=plane)
     return _run(init, step, params, positions=positions, orientations=orientations, realizations=realizations,
                 seed=seed, n_steps=n_steps, sample_every=sample_every, checkpoint=checkpoint,
-                checkpoint_every=checkpoint_every, resume=resume)
+                checkpoint_every=checkpoint_every, resume=resume, first_realization=first_realization)
 
 
 def run_hydro_ensemble(fluid, *, positions, orientations, realizations: int, n_steps: int, kT: float, dt: float,
                        seed=0, fields=None, slip: dict | None = None, noise: str = "cholesky", tol: float = 1e-3,
                        plane=None, sample_every: int | None = None, checkpoint=None, checkpoint_every: int | None = None,
-                       resume: bool = True) -> EnsembleResult:
+                       resume: bool = True, first_realization: int = 0) -> EnsembleResult:
     """Run (or resume) M realizations with full hydrodynamic interactions (:mod:`.hydro`); each
-    realization has its own Generator spawned from ``SeedSequence(seed)``; checkpoints store their states."""
+    realization has its own Generator spawned from ``SeedSequence(seed)`` (realization m gets child
+    ``first_realization + m``); checkpoints store their states."""
     from .hydro import make_hydrodynamic_integrator
 
-    params = _common_params(fluid, kT, dt, realizations, seed, fields)
+    params = _common_params(fluid, kT, dt, realizations, seed, fields, first_realization)
     params.update(slip={k: float(v) for k, v in (slip or {}).items()}, noise=str(noise), tol=float(tol),
                   plane=None if plane is None else list(map(float, plane)))
     init, step = make_hydrodynamic_integrator(fluid, kT=kT, dt=dt, fields=fields, slip=slip, noise=noise, tol=tol,
                                               plane=plane)
     return _run(init, step, params, positions=positions, orientations=orientations, realizations=realizations,
                 seed=seed, n_steps=n_steps, sample_every=sample_every, checkpoint=checkpoint,
-                checkpoint_every=checkpoint_every, resume=resume)
+                checkpoint_every=checkpoint_every, resume=resume, first_realization=first_realization)

@@ -26,7 +26,7 @@ import numpy as np
 from .. import _validate as _v
 from ..modes import SlipModes
 from . import forces as _f
-from .integrators import SimulationError
+from .integrators import SimulationError, _first_realization
 from .noise import make_noise, mobility_operator
 
 __all__ = ["HydroState", "make_hydrodynamic_integrator"]
@@ -101,7 +101,10 @@ def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, sl
                          f"{stiff * fluid.mu_t * dt:.3g} must be < 0.5 (dt < {0.5 / (stiff * fluid.mu_t):.3g})")
     wca = [] if fields is None else [f for f in _f._parts(fields) if isinstance(f, _f.WCA)]
 
-    def init(positions, orientations, *, realizations: int | None = None, seed=None) -> HydroState:
+    def init(positions, orientations, *, realizations: int | None = None, seed=None, first: int = 0) -> HydroState:
+        """``first``: index of the first realization; realization ``m`` gets the Generator of child
+        ``first + m`` of ``SeedSequence(seed)``, as in a run of more realizations with the same seed."""
+        first = _first_realization(first)
         pos = np.asarray(positions, dtype=float)
         ori = np.asarray(orientations, dtype=float)
         if pos.ndim == 2:
@@ -118,6 +121,9 @@ def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, sl
                     raise ValueError(f"overlapping start: realization {m} has two particles at distance {d:.3g} "
                                      f"< 0.8 r_min = {0.8 * w.r_min:.3g} of the WCA repulsion")
         ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        if first:  # the children first, first+1, ... of ss (what ss.spawn would give after `first` children)
+            ss = np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key, pool_size=ss.pool_size,
+                                        n_children_spawned=ss.n_children_spawned + first)
         rngs = [np.random.default_rng(s) for s in ss.spawn(pos.shape[0])]
         return HydroState(pos, ori, rngs, 0, dt)
 

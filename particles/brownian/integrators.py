@@ -97,7 +97,7 @@ def make_ideal_integrator(fluid, *, kT: float, dt: float, vs: float = 0.0, ws: f
         max_jump: largest displacement per step before the run stops [length] (default: the radius).
 
     Returns:
-        ``init(positions, orientations, *, realizations=None, seed=None) -> EnsembleState`` and
+        ``init(positions, orientations, *, realizations=None, seed=None, first=0) -> EnsembleState`` and
         ``step(state, n_steps) -> EnsembleState`` (advances in place and returns the state).
         ``step`` raises :class:`SimulationError` (with ``.state``) at a NaN or an over-large step.
     """
@@ -115,7 +115,10 @@ def make_ideal_integrator(fluid, *, kT: float, dt: float, vs: float = 0.0, ws: f
         normal = normal / np.linalg.norm(normal)
     max_jump = float(fluid.radius if max_jump is None else _v.positive_scalar(max_jump, "max_jump"))
 
-    def init(positions, orientations, *, realizations: int | None = None, seed=None) -> EnsembleState:
+    def init(positions, orientations, *, realizations: int | None = None, seed=None, first: int = 0) -> EnsembleState:
+        """``first``: index of the first realization (its random stream is that of realization ``first``
+        of a run of more realizations with the same seed; used to split an ensemble into chunks)."""
+        first = _first_realization(first)
         pos = np.asarray(positions, dtype=float)
         ori = np.asarray(orientations, dtype=float)
         if pos.ndim == 2:
@@ -133,7 +136,7 @@ def make_ideal_integrator(fluid, *, kT: float, dt: float, vs: float = 0.0, ws: f
             raise ValueError("orientations must lie in the plane of motion (p . plane = 0)")
         params = _ideal_params(fields, pos.shape[1])
         _check_dt(params, mu_t, mu_r, dt)
-        return EnsembleState(pos, ori, stream_states(seed, pos.shape[0]), 0, dt)
+        return EnsembleState(pos, ori, stream_states(seed, pos.shape[0], first), 0, dt)
 
     def step(state: EnsembleState, n_steps: int) -> EnsembleState:
         n_steps = int(n_steps)
@@ -160,6 +163,13 @@ def make_ideal_integrator(fluid, *, kT: float, dt: float, vs: float = 0.0, ws: f
         return state
 
     return init, step
+
+
+def _first_realization(first) -> int:
+    """Validate a realization offset (an int >= 0)."""
+    if isinstance(first, (bool, np.bool_)) or not isinstance(first, (int, np.integer)) or first < 0:
+        raise ValueError(f"first (the index of the first realization) must be an int >= 0, got {first!r}")
+    return int(first)
 
 
 def _check_dt(params, mu_t, mu_r, dt):
