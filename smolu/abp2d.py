@@ -381,7 +381,8 @@ class ABP2D(LinearFV, pde.PDEBase):
         data = state.data
         if not np.all(np.isfinite(data)):
             raise ValueError("initial density must be finite")
-        if np.any(data < 0):
+        # round-off negatives (e.g. of a central-scheme steady state, ~1e-13 of the maximum) are accepted
+        if data.min() < -1e-10 * max(np.abs(data).max(), 1e-300):
             raise ValueError(f"initial density must be non-negative; min is {data.min():.3g}")
 
     def evolve(self, state, t_range: float, dt: float, tracker=None):
