@@ -1,0 +1,61 @@
+"""Trapped active monolayer with hydrodynamics: continuum (ideal, mean field) against RPY particles."""
+
+import numpy as np
+import pytest
+
+import particles
+from smolu.abp2d import make_grid
+from smolu.compare_hydro import compare_trap_hydrodynamics, radial_density
+
+FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
+
+
+def test_radial_density_integrates_to_the_mass():
+    import pde
+
+    grid = make_grid((-6, 6), (-6, 6), (30, 30, 8))
+    x, y, _ = np.meshgrid(*grid.axes_coords, indexing="ij")
+    field = pde.ScalarField(grid, np.exp(-(x**2 + y**2) / 2))
+    field.data *= 3.0 / field.integral
+    edges = np.linspace(0, 6, 13)
+    rho = radial_density(field, edges)
+    assert abs((rho * np.pi * np.diff(edges**2)).sum() / 3.0 - 1) < 2e-3
+    # a Gaussian of unit variance: rho(r) = (3 / 2 pi) exp(-r^2/2) at the ring centres, to the ring width
+    rc = 0.5 * (edges[1:] + edges[:-1])
+    assert np.allclose(rho[:6], 3 / (2 * np.pi) * np.exp(-rc[:6] ** 2 / 2), rtol=0.05)
+
+
+def test_small_comparison_runs_and_is_consistent():
+    grid = make_grid((-8, 8), (-8, 8), (24, 24, 12))
+    res = compare_trap_hydrodynamics(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.75, n_particles=2, grid=grid,
+                                     realizations=300, steps=300, dt=2e-3, seed=1, sample_every=50, samples=4)
+    area = np.pi * np.diff(res.r_edges**2)
+    assert abs((res.continuum_ideal * area).sum() / 2 - 1) < 0.02  # rings out to 3 sigma hold ~all the mass
+    assert abs((res.particles * area).sum() / 2 - 1) < 0.02
+    assert abs(res.r2_continuum_ideal / res.r2_exact_ideal - 1) < 0.05
+    # the mean-field pair flow of the trap's force density converges in the plane: it compresses the cloud
+    assert res.r2_continuum_mean_field < res.r2_continuum_ideal
+    assert np.all(res.particles_se[:8] > 0) and res.r2_particles_se > 0  # (the outer rings may be empty)
+    assert len(res.summary_lines()) == 3
+
+
+def test_bad_input():
+    grid = make_grid((-8, 8), (-8, 8), (12, 12, 8))
+    with pytest.raises(ValueError, match="n_particles"):
+        compare_trap_hydrodynamics(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.75, n_particles=1, grid=grid,
+                                   realizations=10, steps=1, dt=1e-3)
+    with pytest.raises(ValueError, match="realizations"):
+        compare_trap_hydrodynamics(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.75, n_particles=2, grid=grid,
+                                   realizations=1, steps=1, dt=1e-3)
+
+
+@pytest.mark.slow
+def test_mean_field_misses_the_expansion_of_a_trapped_active_pair():
+    """Closure test (measured, 2026-12-13): two active spheres in a trap with RPY hydrodynamics spread out
+    (+10 % in <r^2>), while the mean-field closure -- exact to first order in the pair mobility -- predicts a
+    2 % compression: the expansion comes from pair correlations that HI build within ~0.2 D_R^-1."""
+    grid = make_grid((-8, 8), (-8, 8), (40, 40, 16))
+    res = compare_trap_hydrodynamics(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.75, n_particles=2, grid=grid,
+                                     realizations=20000, steps=2500, dt=2e-3, seed=4, sample_every=100, samples=10)
+    assert res.r2_particles - res.r2_exact_ideal > 8 * res.r2_particles_se  # HI expand the cloud
+    assert res.r2_continuum_mean_field < res.r2_continuum_ideal  # mean field compresses it
