@@ -274,7 +274,31 @@ def plot_compare(folder) -> list[pathlib.Path]:
         density_map(ax[1], arrays["z"], [z0, z1, u0, u1], title=f"z-scores: chi2/dof = {params['chi2_per_dof']:.2f}",
                     xlabel="z / b", ylabel="cos theta", vmin=-4, vmax=4, cmap="RdBu_r")
         out.append(_save(fig, folder / "compare.png"))
+    if (folder / "hydro.h5").exists():
+        out.append(plot_hydrodynamics(folder))
     return out
+
+
+def plot_hydrodynamics(folder) -> pathlib.Path:
+    """hydro.png: radial densities of N trapped particles with RPY hydrodynamics (+- 1 SE) against the continuum
+    without and with the mean-field closure, from hydro.h5."""
+    from particles.brownian import estimators
+
+    folder = pathlib.Path(folder)
+    a, p = estimators.load(folder / "hydro.h5", "radial")
+    rc = 0.5 * (a["r_edges"][1:] + a["r_edges"][:-1])
+    fig, ax = plt.subplots(figsize=(6.4, 4.6), constrained_layout=True)
+    ax.errorbar(rc, a["particles"], yerr=a["particles_se"], fmt="o", ms=3,
+                label=f"particles, RPY hydrodynamics: <r^2> = {p['r2_particles']:.3f} +- {p['r2_particles_se']:.3f}")
+    ax.plot(rc, a["continuum_ideal"], "-", label=f"continuum, no HI: <r^2> = {p['r2_continuum_ideal']:.3f} "
+                                                  f"(exact {p['r2_exact_ideal']:.3f})")
+    ax.plot(rc, a["continuum_mean_field"], "--", label=f"continuum, mean-field HI: <r^2> = "
+                                                      f"{p['r2_continuum_mean_field']:.3f}")
+    ax.set_xlabel("r / b")
+    ax.set_ylabel("rho(r) (particles per area)")
+    ax.set_title(f"N = {int(p['n_particles'])} active spheres per trap, M = {int(p['realizations'])}")
+    ax.legend(fontsize=8)
+    return _save(fig, folder / "hydro.png")
 
 
 def plot_folder(folder, *, movie: bool = False) -> list[pathlib.Path]:

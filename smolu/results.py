@@ -155,7 +155,7 @@ class ResultsFolder:
         if self.study.overrides:
             head.append("overrides: " + ", ".join(f"{k} = {json.dumps(v)}" for k, v in self.study.overrides.items()))
         body = []
-        for sec in ("continuum", "ensemble", "compare"):
+        for sec in ("continuum", "ensemble", "compare", "hydrodynamics"):
             if sec in data:
                 body += ["", f"[{sec}]", *data[sec]["lines"]]
         self.write_text("summary.txt", "\n".join(head + body) + "\n")
@@ -647,11 +647,42 @@ def run_compare(study: Study, folder: ResultsFolder, *, quiet: bool = False, sch
         f"<{label}> {cont[k]:.5g} vs {ens[k][0]:.5g} +- {ens[k][1]:.2g}" for k, label in keys))
     folder.write_h5("compare.h5", groups or {"moments": ({}, {})})
     folder.update_summary("compare", lines, vals)
+    if study["closure"]["name"] == "mean_field":
+        vals["hydrodynamics"] = run_hydro_compare(study, folder, field.grid, quiet=quiet)
     if study["output"]["figures"]:
         from . import plots
 
         plots.plot_compare(folder.path)
     return vals
+
+
+def run_hydro_compare(study: Study, folder: ResultsFolder, grid, *, quiet: bool = False) -> dict:
+    """The ``[closure] name = "mean_field"`` part of ``compare`` (abp2d in a trap): N particles per trap with
+    RPY hydrodynamics against the continuum without and with the mean-field closure (:mod:`smolu.compare_hydro`);
+    hydro.h5, summary section ``hydrodynamics``."""
+    from .compare_hydro import compare_trap_hydrodynamics
+    from .study import build_fluid
+
+    ph, cl = study["physics"], study["closure"]
+    if study.model != "abp2d" or not ph["trap"] or ph["walls"] or ph["gravity"] or ph["force"] or ph["torque"] \
+            or ph["omega"]:
+        raise NotAvailableError("closure 'mean_field' in compare needs model abp2d with a trap and no other forces, "
+                                "torques or walls")
+    total = cl["steps"] + cl["samples"] * cl["sample_every"]
+    with progress_bar(total, desc=f"{study.name}: hydrodynamic ensemble", quiet=quiet) as bar:
+        res = compare_trap_hydrodynamics(
+            build_fluid(study), kT=ph["kT"], v0=ph["v0"], trap_stiffness=ph["trap"]["stiffness"],
+            n_particles=cl["n_particles"], grid=grid, realizations=cl["realizations"], steps=cl["steps"], dt=cl["dt"],
+            seed=cl["seed"], sample_every=cl["sample_every"], samples=cl["samples"],
+            progress=lambda done, tot: bar.update(done - bar.n))
+    arrays = {k: np.asarray(getattr(res, k)) for k in ("r_edges", "continuum_ideal", "continuum_mean_field",
+                                                       "particles", "particles_se")}
+    values = {k: getattr(res, k) for k in ("r2_exact_ideal", "r2_continuum_ideal", "r2_continuum_mean_field",
+                                           "r2_particles", "r2_particles_se", "n_particles", "realizations",
+                                           "picard_iterations")}
+    folder.write_h5("hydro.h5", {"radial": (arrays, values)})
+    folder.update_summary("hydrodynamics", res.summary_lines(), values)
+    return values
 
 
 def _cmp_arrays(c) -> dict:

@@ -30,9 +30,10 @@ __all__ = ["StudyError", "NotAvailableError", "Study", "SCHEMA", "MODELS", "CLOS
            "ensemble_setup", "time_grid"]
 
 MODELS = ("abp2d", "height3d", "trap3d", "fixed3d")
-#: closures a ``[closure]`` table may name now (``mean_field`` is wired once :mod:`closures` has it)
-CLOSURES = ("ideal",)
-_FUTURE_CLOSURES = ("mean_field",)
+#: closures a ``[closure]`` table may name (``mean_field``: ``compare`` adds the hydrodynamic comparison of
+#: :mod:`smolu.compare_hydro`, abp2d in a trap)
+CLOSURES = ("ideal", "mean_field")
+_FUTURE_CLOSURES: tuple = ()
 _REQUIRED = object()
 _INF = math.inf
 
@@ -172,8 +173,16 @@ SCHEMA: dict = {
         "min_counts": _k("float", "cells with fewer expected particles are left out", 25.0, ge=0, lt=_INF),
     },
     "closure": {
-        "name": _k("str", "pair closure of the BBGKY hierarchy (ideal: none)", "ideal",
+        "name": _k("str", "pair closure of the BBGKY hierarchy (ideal: none; mean_field: compare also runs N "
+                          "particles per trap with RPY hydrodynamics against the mean-field continuum)", "ideal",
                    choices=CLOSURES + _FUTURE_CLOSURES),
+        "n_particles": _k("int", "particles per trap N of the hydrodynamic comparison", 2, ge=2),
+        "realizations": _k("int", "realizations of the hydrodynamic ensemble", 10000, ge=2),
+        "steps": _k("int", "relaxation steps of the hydrodynamic ensemble", 2500, ge=1),
+        "dt": _k("float", "time step of the hydrodynamic ensemble [time]", 2e-3, gt=0, lt=_INF),
+        "sample_every": _k("int", "steps between the samples averaged after relaxation", 100, ge=1),
+        "samples": _k("int", "samples averaged after relaxation", 10, ge=1),
+        "seed": _k("int", "root seed of the hydrodynamic ensemble", 0, ge=0),
     },
     "output": {
         "folder": _k("str", "results folder (relative to the working directory; default results/<name>)"),
@@ -648,9 +657,6 @@ def ensemble_setup(study: Study) -> dict:
     ens = study["ensemble"]
     if ens is None:
         raise StudyError("the study has no [ensemble] table (realizations, steps, dt)")
-    if study["closure"]["name"] != "ideal":
-        raise NotAvailableError(f"closure {study['closure']['name']!r} is not available yet (available: "
-                                f"{', '.join(CLOSURES)})")
     fields, plane = build_particle_fields(study)
     ph = study["physics"]
     n = ens["particles"]

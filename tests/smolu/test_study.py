@@ -145,11 +145,15 @@ def test_time_step_above_the_stability_bound_is_refused_before_running():
     assert tg["total"] * tg["dt"] == pytest.approx(1.0, rel=1e-14)
 
 
-def test_closure_table_accepts_ideal_and_says_others_are_not_available_yet():
+def test_closure_table():
     ens = "[ensemble]\nrealizations = 10\nsteps = 10\ndt = 0.001\n"
     assert S.ensemble_setup(parse(ens + "[closure]\nname = \"ideal\"\n"))["realizations"] == 10
-    with pytest.raises(S.NotAvailableError, match="closure 'mean_field' is not available yet"):
-        S.ensemble_setup(parse(ens + "[closure]\nname = \"mean_field\"\n"))
+    st = parse(ens + "[closure]\nname = \"mean_field\"\nn_particles = 3\n")
+    assert st["closure"]["n_particles"] == 3 and st["closure"]["realizations"] == 10000  # default filled in
+    with pytest.raises(S.StudyError, match="closure.name"):
+        parse(ens + "[closure]\nname = \"percus_yevick\"\n")
+    with pytest.raises(S.StudyError, match="closure.n_particles"):
+        parse(ens + "[closure]\nname = \"mean_field\"\nn_particles = 1\n")
 
 
 def test_overrides_and_quick():
