@@ -1,0 +1,183 @@
+"""Closure testing: the exact two-body velocity measured in a particle ensemble against closure predictions.
+
+For spheres in a monolayer with RPY hydrodynamics (:mod:`particles.brownian.monolayer`) the two-body part
+of the velocity of particle i in one configuration is
+
+.. math::  U_i = \\sum_{j \\ne i} [\\mu^{TT}_{ij} \\cdot F_j + \\mu^{TR}_{ij} \\cdot T_j + k_BT\\, \\nabla_j \\cdot \\mu_{ij}],
+           \\qquad W_{z,i} = \\sum_{j \\ne i} [\\mu^{RT}_{ij} \\cdot F_j + \\mu^{RR}_{ij} T_j],
+
+whose average conditional on ``R_1`` is exactly the pair term of the one-body equation
+(``- kT mu_12 . grad_2 ln P`` integrated by parts). :func:`measure` bins it on the (x, y) cells of a grid
+with standard errors from batches of realizations; :func:`predict` evaluates a closure
+(:class:`closures.pair.MonolayerPair`) on the c1 measured in the same ensemble; :func:`evaluate_closures`
+reports, per closure, ``chi2/dof`` of (measured - predicted)/SE over cells with data (1 for a closure
+that is right within statistics) and the relative L2 error. ``tabulated`` uses the ensemble's own g(r)
+(pair counts normalised by those of particles shuffled between realizations).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numba import prange
+
+from particles._jit import jit
+from particles.brownian.monolayer import monolayer_mobility
+
+from .pair import MonolayerPair
+from .registry import Tabulated, get
+
+__all__ = ["pair_velocities", "measure", "predict", "measured_density", "evaluate_closures", "ClosureReport"]
+
+
+@jit(parallel=True)
+def _pair_velocities(xy, fx, fy, tz, b, eta, kT, out):
+    m_tot, n = xy.shape[0], xy.shape[1]
+    mu_t = 1 / (6 * math.pi * eta * b)
+    mu_r = 1 / (8 * math.pi * eta * b**3)
+    for m in prange(m_tot):
+        mob = np.empty((3 * n, 3 * n))
+        drift = np.empty(2 * n)
+        gen = np.empty(3 * n)
+        monolayer_mobility(xy[m], b, eta, mob, drift)
+        for i in range(n):
+            gen[2 * i], gen[2 * i + 1], gen[2 * n + i] = fx[m, i], fy[m, i], tz[m, i]
+        v = mob @ gen
+        for i in range(n):  # remove the self terms
+            out[m, i, 0] = v[2 * i] - mu_t * fx[m, i] + kT * drift[2 * i]
+            out[m, i, 1] = v[2 * i + 1] - mu_t * fy[m, i] + kT * drift[2 * i + 1]
+            out[m, i, 2] = v[2 * n + i] - mu_r * tz[m, i]
+
+
+def pair_velocities(fluid, positions, *, kT: float, forces, torques=None) -> np.ndarray:
+    """``(U_x, U_y, W_z)`` (M, N, 3) of every particle of (M, N, 3) monolayer configurations with in-plane
+    forces (M, N, 2) (or (M, N, 3)) and torques about z (M, N) (module docstring)."""
+    pos = np.asarray(positions, float)
+    if pos.ndim != 3 or pos.shape[2] != 3:
+        raise ValueError(f"positions must have shape (M, N, 3), got {pos.shape}")
+    f = np.broadcast_to(np.asarray(forces, float), pos.shape[:2] + (np.shape(forces)[-1],))
+    t = np.zeros(pos.shape[:2]) if torques is None else np.broadcast_to(np.asarray(torques, float), pos.shape[:2])
+    out = np.empty(pos.shape)
+    _pair_velocities(np.ascontiguousarray(pos[..., :2]), np.ascontiguousarray(f[..., 0]),
+                     np.ascontiguousarray(f[..., 1]), np.ascontiguousarray(t), float(fluid.radius),
+                     float(fluid.viscosity), float(kT), out)
+    return out
+
+
+def _cells(grid, positions):
+    (x0, _), (y0, _), _ = grid.axes_bounds
+    hx, hy, _ = grid.discretization
+    nx, ny, _ = grid.shape
+    i = np.floor((positions[..., 0] - x0) / hx).astype(int)
+    j = np.floor((positions[..., 1] - y0) / hy).astype(int)
+    ok = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+    return i, j, ok
+
+
+def measure(grid, positions, values, batches: int = 20):
+    """Average of per-particle ``values`` (M, N, K) conditional on the (x, y) cell of the particle:
+    ``(mean (K, nx, ny), se (K, nx, ny), counts (nx, ny))``; SE from ``batches`` batches of realizations
+    (NaN where a batch has no particle in the cell)."""
+    pos = np.asarray(positions, float)
+    vals = np.asarray(values, float)
+    m = pos.shape[0]
+    if m < 2 * batches:
+        raise ValueError(f"need at least 2 x batches = {2 * batches} realizations, got {m}")
+    nx, ny, _ = grid.shape
+    k = vals.shape[-1]
+    i, j, ok = _cells(grid, pos)
+    flat = np.where(ok, i * ny + j, -1)
+    sums = np.zeros((batches, k, nx * ny))
+    cnt = np.zeros((batches, nx * ny))
+    for bi, rows in enumerate(np.array_split(np.arange(m), batches)):
+        idx = flat[rows].ravel()
+        sel = idx >= 0
+        cnt[bi] = np.bincount(idx[sel], minlength=nx * ny)
+        for c in range(k):
+            sums[bi, c] = np.bincount(idx[sel], weights=vals[rows].reshape(-1, k)[sel, c], minlength=nx * ny)
+    total = cnt.sum(0)
+    import warnings
+
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # cells without data in some batch: NaN below
+        mean = sums.sum(0) / total
+        per = sums / cnt[:, None, :]
+        se = np.nanstd(per, axis=0, ddof=1) / np.sqrt(batches) if batches > 1 else np.full_like(mean, np.nan)
+        se = np.where((cnt > 0).all(0)[None, :], se, np.nan)
+    return mean.reshape(k, nx, ny), se.reshape(k, nx, ny), total.reshape(nx, ny)
+
+
+def measured_density(grid, positions, orientations) -> np.ndarray:
+    """c1 (nx, ny, ntheta) of the ensemble on the grid's cells, normalised to N particles (per realization)."""
+    pos = np.asarray(positions, float)
+    th = np.mod(np.arctan2(orientations[..., 1], orientations[..., 0]), 2 * np.pi)
+    edges = [np.linspace(lo, hi, n + 1) for (lo, hi), n in zip(grid.axes_bounds, grid.shape)]
+    h, _ = np.histogramdd(np.stack([pos[..., 0].ravel(), pos[..., 1].ravel(), th.ravel()], 1), bins=edges)
+    return h / (pos.shape[0] * float(np.prod(grid.discretization)))
+
+
+def predict(closure, fluid, grid, c1, *, kT: float, force_cells=None, torque_density=None, supersample: int = 2):
+    """``(U_x, U_y, W_z)`` (3, nx, ny) of a closure from a density c1 (nx, ny, ntheta) and the external force at
+    the cell centres (2, nx, ny)."""
+    pair = MonolayerPair(fluid, kT=kT, grid=grid, closure=closure, supersample=supersample)
+    u, w = pair.velocities(c1, force_cells, torque_density)
+    return np.concatenate([u, w[None]], axis=0)
+
+
+@dataclasses.dataclass
+class ClosureReport:
+    """Per closure: ``chi2_per_dof`` over ``cells`` (components U_x, U_y, W_z pooled), ``relative_error``
+    (L2 of predicted - measured over L2 of measured, same cells); the measurement itself and ``g`` (r, g)."""
+
+    chi2_per_dof: dict
+    relative_error: dict
+    cells: int
+    measured: np.ndarray
+    standard_error: np.ndarray
+    counts: np.ndarray
+    predictions: dict
+    g: tuple
+
+    def lines(self) -> list[str]:
+        out = [f"two-body velocity measured in {self.cells} cells; chi2/dof = 1 +- {math.sqrt(2 / max(3 * self.cells, 1)):.3f}"
+               " for a closure that is right within statistics"]
+        for name in self.chi2_per_dof:
+            out.append(f"{name:>16}: chi2/dof = {self.chi2_per_dof[name]:9.3f}, relative error "
+                       f"{self.relative_error[name]:.3f}")
+        return out
+
+
+def evaluate_closures(fluid, grid, positions, orientations, *, kT: float, forces, force_cells, torques=None,
+                  torque_density=None, closures=("mean_field", "excluded_volume", "tabulated"), n_particles=None,
+                  min_counts: float = 200.0, batches: int = 20, r_edges=None) -> ClosureReport:
+    """Measure the two-body velocity in the ensemble and compare every closure's prediction from the measured
+    c1 (module docstring). ``forces`` (M, N, 2) act on the particles, ``force_cells`` (2, nx, ny) is the same
+    force field at the cell centres; ``n_particles`` sets the closed-system factor (default: N of the ensemble)."""
+    pos = np.asarray(positions, float)
+    n = pos.shape[1] if n_particles is None else int(n_particles)
+    vel = pair_velocities(fluid, pos, kT=kT, forces=forces, torques=torques)
+    mean, se, counts = measure(grid, pos, vel, batches=batches)
+    c1 = measured_density(grid, pos, orientations)
+    from particles.brownian.estimators import pair_correlation
+
+    b = float(fluid.radius)
+    r_edges = np.linspace(0.0, 8.0 * b, 33) if r_edges is None else np.asarray(r_edges, float)
+    g = pair_correlation(pos, r_edges, dim=2)
+    rc = 0.5 * (r_edges[1:] + r_edges[:-1])
+    good = np.isfinite(g)
+    use = (counts >= min_counts) & np.all(np.isfinite(se), axis=0) & np.all(se > 0, axis=0)
+    chi2, rel, preds = {}, {}, {}
+    for name in closures:
+        if name == "tabulated":
+            cl = Tabulated(np.concatenate([[0.0], rc[good]]), np.concatenate([[g[good][0]], g[good]]), n_particles=n)
+        else:
+            cl = get(name, n_particles=n)
+        p = predict(cl, fluid, grid, c1, kT=kT, force_cells=force_cells, torque_density=torque_density)
+        preds[name] = p
+        z = (p - mean) / se
+        chi2[name] = float(np.mean(z[:, use] ** 2)) if use.any() else float("nan")
+        rel[name] = float(np.linalg.norm((p - mean)[:, use]) / np.linalg.norm(mean[:, use])) if use.any() else \
+            float("nan")
+    return ClosureReport(chi2, rel, int(use.sum()), mean, se, counts, preds, (rc, g))
