@@ -151,6 +151,9 @@ def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, sl
                 dx += kT * dt * np.asarray(divergence(pos), dtype=float)
             elif drift == "rfd":
                 w = rng.standard_normal(6 * n)
+                if normal is not None:  # in-plane displacements only: the RFD then estimates div_2D(M)
+                    wt = w[: 3 * n].reshape(n, 3)
+                    wt -= np.outer(wt @ normal, normal)
                 delta = rfd_delta * b
                 shift = 0.5 * delta * w[: 3 * n].reshape(n, 3)
                 fw, tw = w[: 3 * n].reshape(n, 3), w[3 * n:].reshape(n, 3)
