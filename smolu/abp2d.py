@@ -323,29 +323,70 @@ class ABP2D(LinearFV, pde.PDEBase):
         out.data = (self.matrix(state.grid, c) @ state.data.ravel()).reshape(state.data.shape)
         return out
 
-    def steady_state(self, grid, mass: float = 1.0, *, tol: float = 1e-10, max_iter: int = 200, mixing: float = 0.5):
-        """The stationary density of total ``mass``: a direct sparse solve (:func:`smolu.fv.steady_state`); with a
-        closure, Picard iteration ``c <- (1 - mixing) c + mixing S[L(c)]`` from the one-body solution until the
-        relative change (max norm) is below ``tol``; raises RuntimeError if it has not converged in ``max_iter``."""
+    def steady_state(self, grid, mass: float = 1.0, *, tol: float = 1e-10, max_iter: int = 200, mixing: float = None,
+                     method: str = "anderson", history: int = 6):
+        """The stationary density of total ``mass``: a direct sparse solve (:func:`smolu.fv.steady_state`). With a
+        closure, from the one-body solution ``c0``:
+
+        * ``method="anderson"`` (default): the fixed point ``c <- c - L0^+ L(c) c`` (``L0`` the one-body operator,
+          sparse LU factorised once with one pinned cell, ``L0^+`` keeping the mass) with Anderson mixing over
+          ``history`` iterates and step ``mixing`` (default 1);
+        * ``method="picard"``: ``c <- (1 - mixing) c + mixing S[L(c)]``, one sparse LU per iteration (default 0.5).
+
+        Iterates until the relative change (max norm) is below ``tol``; the field carries ``picard_iterations``
+        (the iteration count, either method); RuntimeError if not converged in ``max_iter``."""
         vol = float(np.prod(grid.discretization))
         if self.closure is None:
             return pde.ScalarField(grid, steady_state(self.matrix(grid), grid.shape, vol, mass))
+        if method not in ("anderson", "picard"):
+            raise ValueError(f"method must be 'anderson' or 'picard', got {method!r}")
+        mixing = (1.0 if method == "anderson" else 0.5) if mixing is None else float(mixing)
         if not 0 < mixing <= 1:
             raise ValueError(f"mixing must be in (0, 1], got {mixing!r}")
         (ux, uy, ut), _, (px, py), _ = self._data(grid)
-        c = steady_state(flux_matrix(grid.shape, grid.discretization, (px, py, True), (ux, uy, ut),
-                                     (self.D_t, self.D_t, self.D_r), self.scheme), grid.shape, vol, mass)
+        l0 = flux_matrix(grid.shape, grid.discretization, (px, py, True), (ux, uy, ut),
+                         (self.D_t, self.D_t, self.D_r), self.scheme)
+        c0 = steady_state(l0, grid.shape, vol, mass).ravel()
+        c = c0.copy()
         change = np.inf
+        if method == "anderson":
+            j = int(np.argmax(c0))
+            a = l0.tolil()
+            a[j, :] = 0.0
+            a[j, j] = 1.0
+            lu = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A")
+            rhs = self.make_evolution_rate(pde.ScalarField(grid, c0.reshape(grid.shape)), None)
+            dc_hist, df_hist, c_prev, f_prev = [], [], None, None
         for it in range(max_iter):
-            new = steady_state(self.matrix(grid, c), grid.shape, vol, mass)
-            change = np.abs(new - c).max() / np.abs(new).max()
-            c = (1 - mixing) * c + mixing * new
+            if method == "picard":
+                new = steady_state(self.matrix(grid, c.reshape(grid.shape)), grid.shape, vol, mass).ravel()
+                f = mixing * (new - c)
+                c = c + f
+            else:
+                res = rhs(c.reshape(grid.shape)).ravel()
+                res[j] = 0.0
+                y = lu.solve(res)
+                y -= c0 * (y.sum() / c0.sum())
+                f = -y
+                if c_prev is not None and history:
+                    dc_hist = (dc_hist + [c - c_prev])[-history:]
+                    df_hist = (df_hist + [f - f_prev])[-history:]
+                c_prev, f_prev = c.copy(), f.copy()
+                step = mixing * f
+                if df_hist:
+                    d_f = np.stack(df_hist, axis=1)
+                    gamma = np.linalg.lstsq(d_f, f, rcond=None)[0]
+                    step -= (np.stack(dc_hist, axis=1) + mixing * d_f) @ gamma
+                c = c + step
+            change = np.abs(f).max() / np.abs(c).max()
+            if not np.isfinite(change):
+                raise RuntimeError(f"the steady-state iteration diverged at iteration {it + 1}")
             if change < tol:
-                field = pde.ScalarField(grid, c)
+                field = pde.ScalarField(grid, c.reshape(grid.shape))
                 field.picard_iterations = it + 1
                 return field
-        raise RuntimeError(f"Picard iteration did not converge: relative change {change:.3g} after {max_iter} "
-                           f"iterations (tol = {tol:g}); lower mixing or raise max_iter")
+        raise RuntimeError(f"steady state ({method}) did not converge: relative change {change:.3g} after {max_iter} "
+                           f"iterations (tol = {tol:g}); try method='picard' with a smaller mixing")
 
     # ------------------------------------------------------------------ py-pde interface
     def make_evolution_rate(self, state, backend):

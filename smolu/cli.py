@@ -196,15 +196,11 @@ def _check_workers(args) -> None:
 
 
 def _cmd_closure_test(args) -> int:
-    from .study import NotAvailableError
+    from .results import run_closure_test
 
     study = _load(args)
-    try:
-        from closures.testing import run_closure_test
-    except ImportError:
-        raise NotAvailableError("closure testing is not available yet") from None
     folder = _folder(args, study)
-    run_closure_test(study, folder.path)
+    run_closure_test(study, folder, quiet=args.quiet)
     _report(folder)
     return 0
 

@@ -294,6 +294,9 @@ def plot_hydrodynamics(folder) -> pathlib.Path:
                                                   f"(exact {p['r2_exact_ideal']:.3f})")
     ax.plot(rc, a["continuum_mean_field"], "--", label=f"continuum, mean-field HI: <r^2> = "
                                                       f"{p['r2_continuum_mean_field']:.3f}")
+    if "continuum_tabulated" in a:
+        ax.plot(rc, a["continuum_tabulated"], ":", lw=2, label=f"continuum, HI with the particles' g(r): <r^2> = "
+                                                               f"{p['r2_continuum_tabulated']:.3f}")
     ax.set_xlabel("r / b")
     ax.set_ylabel("rho(r) (particles per area)")
     ax.set_title(f"N = {int(p['n_particles'])} active spheres per trap, M = {int(p['realizations'])}")

@@ -656,6 +656,18 @@ def run_compare(study: Study, folder: ResultsFolder, *, quiet: bool = False, sch
     return vals
 
 
+def run_closure_test(study: Study, folder: ResultsFolder, *, quiet: bool = False) -> dict:
+    """``smolu closure-test``: the hydrodynamic ensemble of the study's ``[closure]`` table (N particles per trap,
+    RPY) and the closures' predictions of its two-body velocity and of its density (:func:`run_hydro_compare`)
+    on the study's grid; figures as for ``compare``."""
+    vals = run_hydro_compare(study, folder, build_grid(study), quiet=quiet)
+    if study["output"]["figures"]:
+        from . import plots
+
+        plots.plot_hydrodynamics(folder.path)
+    return vals
+
+
 def run_hydro_compare(study: Study, folder: ResultsFolder, grid, *, quiet: bool = False) -> dict:
     """The ``[closure] name = "mean_field"`` part of ``compare`` (abp2d in a trap): N particles per trap with
     RPY hydrodynamics against the continuum without and with the mean-field closure (:mod:`smolu.compare_hydro`);
@@ -676,10 +688,16 @@ def run_hydro_compare(study: Study, folder: ResultsFolder, grid, *, quiet: bool 
             seed=cl["seed"], sample_every=cl["sample_every"], samples=cl["samples"],
             progress=lambda done, tot: bar.update(done - bar.n))
     arrays = {k: np.asarray(getattr(res, k)) for k in ("r_edges", "continuum_ideal", "continuum_mean_field",
-                                                       "particles", "particles_se")}
+                                                       "continuum_tabulated", "continuum_excluded_volume",
+                                                       "particles", "particles_se", "g_r", "g")}
     values = {k: getattr(res, k) for k in ("r2_exact_ideal", "r2_continuum_ideal", "r2_continuum_mean_field",
+                                           "r2_continuum_tabulated", "r2_continuum_excluded_volume",
                                            "r2_particles", "r2_particles_se", "n_particles", "realizations",
                                            "picard_iterations")}
+    if res.closure_report is not None:
+        values["closure_test"] = {"chi2_per_dof": res.closure_report.chi2_per_dof,
+                                  "relative_error": res.closure_report.relative_error,
+                                  "cells": res.closure_report.cells}
     folder.write_h5("hydro.h5", {"radial": (arrays, values)})
     folder.update_summary("hydrodynamics", res.summary_lines(), values)
     return values

@@ -123,3 +123,17 @@ def test_bad_input():
         eq.evolve(state, 0.01, 0.5 * eq.stable_dt(grid, state.data), tracker="progress")
     with pytest.raises(ValueError, match="pass the density"):
         eq.stable_dt(grid)
+
+
+def test_anderson_and_picard_reach_the_same_steady_state():
+    from closures import registry
+
+    grid = make_grid((-7, 7), (-7, 7), (16, 16, 8))
+    eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.75, closure=registry.get("mean_field", n_particles=3))
+    a = eq.steady_state(grid, mass=3.0, tol=1e-11)
+    p = eq.steady_state(grid, mass=3.0, tol=1e-11, method="picard")
+    assert np.abs(a.data - p.data).max() < 1e-8 * a.data.max()
+    assert a.picard_iterations < p.picard_iterations
+    assert abs(a.integral - 3.0) < 1e-10
+    with pytest.raises(ValueError, match="method"):
+        eq.steady_state(grid, method="newton")

@@ -74,13 +74,20 @@ def test_bad_study_is_one_line_naming_the_key(tmp_path, capsys):
     assert "holds no earlier run" in capsys.readouterr().err
 
 
-def test_closure_test_is_not_available_yet(capsys):
-    code = main(["closure-test", str(ROOT / "examples" / "studies" / "flagship_abp_trap.toml"), "--quick"])
-    err = capsys.readouterr().err
-    try:
-        import closures.testing  # noqa: F401
-    except ImportError:
-        assert code == 2 and err.strip() == "smolu: closure testing is not available yet"
+def test_closure_test(tmp_path, capsys):
+    """closure-test runs the study's hydrodynamic ensemble and reports every closure; a study without a trap
+    gets exit code 2 and a one-line reason."""
+    code = main(["closure-test", str(ROOT / "examples" / "studies" / "flagship_abp_trap.toml"), "--quick", "-q",
+                 "--out", str(tmp_path / "ct")])
+    assert code == 0
+    text = (tmp_path / "ct" / "summary.txt").read_text()
+    assert "closure test" in text and "mean_field: chi2/dof" in text and "tabulated: chi2/dof" in text
+    assert (tmp_path / "ct" / "hydro.h5").exists() and (tmp_path / "ct" / "hydro.png").exists()
+    capsys.readouterr()
+    code = main(["closure-test", str(ROOT / "examples" / "studies" / "abp2d_sedimentation.toml"), "--quick", "-q",
+                 "--out", str(tmp_path / "ct2")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "needs model abp2d with a trap" in err[0]
 
 
 def test_distributed_option_without_the_module_is_a_clear_error(tmp_path, capsys, monkeypatch):

@@ -36,7 +36,13 @@ def test_small_comparison_runs_and_is_consistent():
     # the mean-field pair flow of the trap's force density converges in the plane: it compresses the cloud
     assert res.r2_continuum_mean_field < res.r2_continuum_ideal
     assert np.all(res.particles_se[:8] > 0) and res.r2_particles_se > 0  # (the outer rings may be empty)
-    assert len(res.summary_lines()) == 3
+    assert abs((res.continuum_tabulated * area).sum() / 2 - 1) < 0.02
+    # excluded volume removes the overlap region's converging flow and adds the steric push: the cloud swells
+    assert res.r2_continuum_excluded_volume > res.r2_continuum_ideal
+    assert res.g.shape == res.g_r.shape and np.isfinite(res.g[:8]).all()
+    assert res.closure_report is not None and set(res.closure_report.chi2_per_dof) == {
+        "mean_field", "excluded_volume", "tabulated"}
+    assert any("closure test" in line for line in res.summary_lines())
 
 
 def test_bad_input():
@@ -52,10 +58,18 @@ def test_bad_input():
 @pytest.mark.slow
 def test_mean_field_misses_the_expansion_of_a_trapped_active_pair():
     """Closure test (measured, 2026-12-13): two active spheres in a trap with RPY hydrodynamics spread out
-    (+10 % in <r^2>), while the mean-field closure -- exact to first order in the pair mobility -- predicts a
-    2 % compression: the expansion comes from pair correlations that HI build within ~0.2 D_R^-1."""
+    (+12 % in <r^2>), while the mean-field closure -- exact to first order in the pair mobility -- predicts a
+    2 % compression: the expansion comes from pair correlations that HI build within ~0.2 D_R^-1 (g(r) ~ 0.5 at
+    contact). The closure with the particles' own g(r) recovers most of it, and it predicts the measured two-body
+    velocity far better than mean field does."""
     grid = make_grid((-8, 8), (-8, 8), (40, 40, 16))
     res = compare_trap_hydrodynamics(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.75, n_particles=2, grid=grid,
                                      realizations=20000, steps=2500, dt=2e-3, seed=4, sample_every=100, samples=10)
     assert res.r2_particles - res.r2_exact_ideal > 8 * res.r2_particles_se  # HI expand the cloud
     assert res.r2_continuum_mean_field < res.r2_continuum_ideal  # mean field compresses it
+    gain_tab = res.r2_continuum_tabulated - res.r2_continuum_ideal
+    gain_particles = res.r2_particles - res.r2_exact_ideal
+    assert 0.5 * gain_particles < gain_tab < 1.5 * gain_particles
+    rep = res.closure_report
+    assert rep.chi2_per_dof["tabulated"] < 0.2 * rep.chi2_per_dof["mean_field"]
+    assert rep.relative_error["tabulated"] < 0.5 * rep.relative_error["mean_field"]
