@@ -73,3 +73,22 @@ def test_mean_field_misses_the_expansion_of_a_trapped_active_pair():
     rep = res.closure_report
     assert rep.chi2_per_dof["tabulated"] < 0.2 * rep.chi2_per_dof["mean_field"]
     assert rep.relative_error["tabulated"] < 0.5 * rep.relative_error["mean_field"]
+
+
+def test_trap_release_small():
+    from smolu.compare_hydro import compare_trap_release
+
+    grid = make_grid((-8, 8), (-8, 8), (24, 24, 4))
+    res = compare_trap_release(FLUID, kT=1.0, k_initial=1.0, k_final=0.25, n_particles=3, grid=grid,
+                               times=np.array([0.5, 1.0, 2.0]), realizations=200, dt=5e-3, seed=2)
+    # the one-body continuum relaxes like the exact Ornstein-Uhlenbeck process (2nd order in h)
+    assert np.allclose(res.continuum_ideal, res.exact_ideal, rtol=0.03)
+    for series in (res.exact_ideal, res.continuum_ideal, res.continuum_mean_field, res.particles):
+        assert np.all(np.diff(series) > 0)  # the cloud expands into the weaker trap
+    assert np.all(res.particles_se > 0)
+    with pytest.raises(ValueError, match="multiples of dt"):
+        compare_trap_release(FLUID, kT=1.0, k_initial=1.0, k_final=0.25, n_particles=3, grid=grid,
+                             times=np.array([0.5003]), realizations=10, dt=5e-3)
+    with pytest.raises(ValueError, match="increasing times"):
+        compare_trap_release(FLUID, kT=1.0, k_initial=1.0, k_final=0.25, n_particles=3, grid=grid,
+                             times=np.array([1.0, 0.5]), realizations=10, dt=5e-3)
