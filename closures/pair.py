@@ -57,7 +57,7 @@ def _check_slip(slip):
     return {k: float(v) for k, v in slip.items() if float(v) != 0.0}
 
 
-def _slip_velocity(r, p, slip, b):
+def _slip_velocity(r, p, slip, b, greens=gu):
     """Translational and angular velocity (..., 3) of a sphere at offset ``r`` from a neighbour with
     orientation ``p`` (3,) and uniaxial slip amplitudes ``slip``; zero for ``r < 2b``."""
     u = np.zeros(r.shape)
@@ -71,8 +71,8 @@ def _slip_velocity(r, p, slip, b):
     for key in slip:
         mode = _MODE[key]
         t = modes.full(mode)[0]
-        u += gu.propulsion_t(mode, safe, t, b)
-        w += gu.propulsion_r(mode, safe, t, b)
+        u += greens.propulsion_t(mode, safe, t, b)
+        w += greens.propulsion_r(mode, safe, t, b)
     u[~outside] = 0.0
     w[~outside] = 0.0
     return u, w
@@ -93,14 +93,14 @@ def _supersampled(fn, r, spacing, sub: int):
     return acc / sub**d
 
 
-def _mobility_blocks(r, b, eta, closure, mu_t):
+def _mobility_blocks(r, b, eta, closure, mu_t, greens=gu):
     """``(g mu^TT, -kT-free Brownian kernel g mu^TT + mu_T (1 - g) I, g mu^RT, g mu^TR, g mu^RR)`` at r."""
     rr = np.linalg.norm(r, axis=-1)
     g = closure.g(rr, b)[..., None, None]
     rsafe = np.where(rr[..., None] > 0, r, np.array([1e-9 * b, 0, 0]))
-    tt = gu.mu_tt(rsafe, b, eta)
-    rt = gu.mu_rt(rsafe, b, eta)
-    rr_ = gu.mu_rr(rsafe, b, eta)
+    tt = greens.mu_tt(rsafe, b, eta)
+    rt = greens.mu_rt(rsafe, b, eta)
+    rr_ = greens.mu_rr(rsafe, b, eta)
     at0 = (rr == 0)[..., None, None]
     # the r -> 0 limits of the overlap forms: mu_tt -> mu_T I, mu_rt -> 0, mu_rr -> mu_R I
     tt = np.where(at0, mu_t * np.eye(3), tt)
@@ -121,12 +121,17 @@ class MonolayerPair:
         closure: name or :class:`closures.registry.Closure`.
         slip: uniaxial slip amplitudes of the neighbours, keys of :data:`SLIP_KEYS`.
         supersample: sub-points per axis for cell-averaged kernels (resolves the cut at r = 2b).
+        greens: module of pair kernels ``mu_tt, mu_rt, mu_rr, propulsion_t, propulsion_r`` of the in-plane offset
+            (default :mod:`particles.greens.unbounded`): the hook for a monolayer at fixed height above a wall,
+            whose kernels depend on the in-plane offset only, so that the FFT route still applies.
 
     Sources per call: ``f - kT grad rho`` (2), ``tau_z`` (1) and the theta harmonics of c1 up to order 3
     that the slip couples to; the convolution does one forward FFT per source and three inverse FFTs.
     """
 
-    def __init__(self, fluid, *, kT: float, grid, closure="mean_field", slip=None, supersample: int = 2):
+    def __init__(self, fluid, *, kT: float, grid, closure="mean_field", slip=None, supersample: int = 2,
+                 greens=gu):
+        self.greens = greens
         self.closure = get(closure)
         if not (np.isfinite(kT) and kT > 0):
             raise ValueError(f"kT must be a positive finite number, got {kT!r}")
@@ -153,7 +158,7 @@ class MonolayerPair:
     def _kernel(self, r):
         """(..., 3 outputs [Ux, Uy, Wz], sources [sx, sy, gx, gy, tau, c_h...]) at offsets r (..., 3)."""
         cl, b = self.closure, self.b
-        tt, brown, rt, tr, rr_ = _mobility_blocks(r, b, self.eta, cl, self.mu_t)
+        tt, brown, rt, tr, rr_ = _mobility_blocks(r, b, self.eta, cl, self.mu_t, self.greens)
         n_h = len(self._phi)
         k = np.zeros(r.shape[:-1] + (3, 5 + n_h))
         k[..., 0:2, 0:2] = tt[..., :2, :2]
@@ -171,7 +176,7 @@ class MonolayerPair:
             gslip = np.ones(r.shape[:-1]) if cl.overlaps else cl.g(np.linalg.norm(r, axis=-1), b)
             w_t = 2 * np.pi / q
             for i, t in enumerate(tq):
-                u, w = _slip_velocity(r, np.array([np.cos(t), np.sin(t), 0.0]), self.slip, b)
+                u, w = _slip_velocity(r, np.array([np.cos(t), np.sin(t), 0.0]), self.slip, b, self.greens)
                 for h, ph in enumerate(phis):
                     norm = 2 * np.pi if h == 0 else np.pi
                     k[..., 0:2, 5 + h] += w_t * ph[i] / norm * gslip[..., None] * u[..., :2]
@@ -239,7 +244,8 @@ class FixedOrientationPair:
     """
 
     def __init__(self, fluid, *, kT: float, grid, orientation=(0.0, 0.0, 1.0), closure="mean_field", slip=None,
-                 supersample: int = 2):
+                 supersample: int = 2, greens=gu):
+        self.greens = greens
         self.closure = get(closure)
         if not (np.isfinite(kT) and kT > 0):
             raise ValueError(f"kT must be a positive finite number, got {kT!r}")
@@ -266,12 +272,12 @@ class FixedOrientationPair:
                                     self.shape, self.spacing)
 
     def _kernel(self, r):
-        tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, self.closure, self.mu_t)
+        tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, self.closure, self.mu_t, self.greens)
         k = np.zeros(r.shape[:-1] + (3, 7))
         k[..., :, 0:3] = tt
         k[..., :, 3:6] = -self.kT * brown
         if self.slip:
-            u, _ = _slip_velocity(r, self.p, self.slip, self.b)
+            u, _ = _slip_velocity(r, self.p, self.slip, self.b, self.greens)
             gslip = np.ones(r.shape[:-1]) if self.closure.overlaps else self.closure.g(np.linalg.norm(r, axis=-1),
                                                                                        self.b)
             k[..., :, 6] = gslip[..., None] * u

@@ -174,3 +174,22 @@ def test_closed_system_factor_scales_the_pair_term():
     u1, w1 = MonolayerPair(FLUID, kT=1.0, grid=grid, closure="mean_field").velocities(c)
     u2, w2 = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=registry.get("mean_field", n_particles=5)).velocities(c)
     assert np.allclose(u2, 0.8 * u1, rtol=1e-14) and np.allclose(w2, 0.8 * w1, rtol=1e-14)
+
+
+def test_rotation_covariance_of_the_monolayer_pair_term():
+    """Rotating c1 by 90 degrees about z (square grid, n_theta a multiple of 4) rotates U and leaves W_z."""
+    grid = make_grid((-5, 5), (-5, 5), (10, 10, 8))
+    rng = np.random.default_rng(7)
+    c = rng.random(grid.shape)
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    force = np.stack([-x + 0.3, -y])
+    pair = MonolayerPair(FLUID, kT=1.0, grid=grid, closure="mean_field", slip=SLIP, supersample=1)
+    u, w = pair.velocities(c, force)
+    # R -> Q R with Q the rotation by +90 degrees: (i, j) -> (n-1-j, i), theta -> theta + pi/2 (2 cells)
+    rot = lambda a: np.rot90(a, 1, axes=(0, 1))  # noqa: E731
+    c_r = np.roll(rot(c), 2, axis=2)
+    f_r = np.stack([-rot(force[1]), rot(force[0])])
+    u_r, w_r = pair.velocities(c_r, f_r)
+    assert np.allclose(u_r[0], -rot(u[1]), rtol=1e-10, atol=1e-12 * np.abs(u).max())
+    assert np.allclose(u_r[1], rot(u[0]), rtol=1e-10, atol=1e-12 * np.abs(u).max())
+    assert np.allclose(w_r, rot(w), rtol=1e-10, atol=1e-12 * np.abs(w).max())
