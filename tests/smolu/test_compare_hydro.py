@@ -92,3 +92,21 @@ def test_trap_release_small():
     with pytest.raises(ValueError, match="increasing times"):
         compare_trap_release(FLUID, kT=1.0, k_initial=1.0, k_final=0.25, n_particles=3, grid=grid,
                              times=np.array([1.0, 0.5]), realizations=10, dt=5e-3)
+
+
+@pytest.mark.slow
+def test_released_cloud_expands_faster_with_hydrodynamics_and_mean_field_follows():
+    """Rex-Loewen-type release (measured 2026-12-13): 10 passive spheres, trap weakened from k = 0.1 to 0.025
+    (area fraction ~0.5 at t = 0). In the monolayer HI speed the expansion up (+6.5 % in <r^2> at t = 2); the
+    mean-field continuum, exact at t = 0 (equilibrium, c2 = (1 - 1/N) c1 c1), follows the particles within their
+    errors up to t ~ 1/(mu_T k) and overestimates the late expansion by ~4 %."""
+    from smolu.compare_hydro import compare_trap_release
+
+    grid = make_grid((-30, 30), (-30, 30), (48, 48, 4))
+    res = compare_trap_release(FLUID, kT=1.0, k_initial=0.1, k_final=0.025, n_particles=10, grid=grid,
+                               times=np.array([2.0, 4.0, 16.0]), realizations=1000, dt=1e-2, seed=1)
+    se = res.particles_se
+    assert np.all(res.particles[:2] - res.exact_ideal[:2] > 4 * se[:2])  # HI accelerate the expansion
+    disc = res.continuum_ideal / res.exact_ideal  # the grid's own error, corrected for below
+    assert np.all(np.abs(res.continuum_mean_field[:2] / disc[:2] - res.particles[:2]) < 3 * se[:2])
+    assert res.continuum_mean_field[2] / disc[2] > res.particles[2]  # late: mean field runs ahead
