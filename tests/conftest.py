@@ -1,3 +1,9 @@
+import os
+
+# one BLAS thread: Cholesky/eigen calls inside numba-parallel loops and Dask workers would otherwise
+# oversubscribe the cores (27x slower eigvals measured under contention) and differ in their last bits
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 import pytest
 
