@@ -45,7 +45,7 @@ def main():
     force = np.zeros((3,) + grid.shape)
     force[2] = -1.0
     t = best(lambda: pair.velocity(rho, force))
-    floor = fft_floor(grid.shape, pair.conv.n_in, pair.conv.n_out)
+    floor = fft_floor(grid.shape, pair.conv.n_in, pair.conv.n_out, workers=pair.conv.workers)
     print(f"3D fixed orientation 64^3: pair term {t * 1e3:7.1f} ms, FFT floor ({pair.conv.n_in} fwd + "
           f"{pair.conv.n_out} inv on 128^3) {floor * 1e3:7.1f} ms: {t / floor:.2f}x floor; kernel setup {setup:.1f} s",
           flush=True)
@@ -59,7 +59,7 @@ def main():
     setup = time.perf_counter() - t0
     t_pair = best(lambda: eq.pair_fields(state.data, grid))
     conv = eq._pair.conv
-    floor = fft_floor(grid.shape[:2], conv.n_in, conv.n_out)
+    floor = fft_floor(grid.shape[:2], conv.n_in, conv.n_out, workers=conv.workers)
     rhs = eq.make_evolution_rate(state, None)
     t_rhs = best(lambda: rhs(state.data))
     lin = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1).make_evolution_rate(state, None)

@@ -74,10 +74,11 @@ class Convolution:
             (periodic, the continuous Fourier transform ``Int K(r) e^{-i k.r} dr``; complex allowed).
         shape, spacing: the grid (2 or 3 axes).
         periodic: free space (False) or a periodic box (True).
-        workers: threads of scipy.fft.
+        workers: threads of scipy.fft (default 1: on few cores, threaded FFTs between numba-parallel kernels
+            measured slower overall, 17.6 vs 14.0 ms per monolayer right-hand side at 128 x 128 x 64).
     """
 
-    def __init__(self, kernel, shape, spacing, periodic: bool = False, workers: int = -1):
+    def __init__(self, kernel, shape, spacing, periodic: bool = False, workers: int = 1):
         self.shape, self.spacing = _check(shape, spacing)
         self.periodic = bool(periodic)
         self.workers = workers
@@ -140,7 +141,7 @@ def direct_sum(kernel, sources, spacing) -> np.ndarray:
     return out.reshape((out.shape[0],) + tuple(shape))
 
 
-def fft_floor(shape, n_in: int, n_out: int, periodic: bool = False, repeat: int = 5, workers: int = -1) -> float:
+def fft_floor(shape, n_in: int, n_out: int, periodic: bool = False, repeat: int = 5, workers: int = 1) -> float:
     """Seconds for the FFTs a :class:`Convolution` needs (``n_in`` forward, ``n_out`` inverse on the
     padded grid), best of ``repeat``: the floor a pair term is measured against."""
     shape = tuple(int(n) for n in shape)

@@ -197,6 +197,10 @@ class MonolayerPair:
         c = np.asarray(c, float)
         if c.shape != self.shape + (len(self._phi_theta),):
             raise ValueError(f"c must have the grid shape {self.shape + (len(self._phi_theta),)}, got {c.shape}")
+        harm = None
+        if len(self._phi):  # theta harmonics (the first is rho) by one matrix product
+            harm = (c.reshape(-1, c.shape[2]) @ (self._phi.T * ht)).T.reshape((-1,) + self.shape)
+            rho = harm[0] if rho is None else rho
         rho = c.sum(axis=2) * ht if rho is None else rho
         out = np.empty((self.conv.n_in,) + rho.shape)
         if force is None:
@@ -205,8 +209,8 @@ class MonolayerPair:
             np.multiply(force, rho, out=out[0:2])
         out[2:4] = _gradient(rho, self.spacing)
         out[4] = 0.0 if torque_density is None else torque_density
-        if len(self._phi):  # theta harmonics by one matrix product
-            out[5:] = (c.reshape(-1, c.shape[2]) @ (self._phi.T * ht)).T.reshape((-1,) + rho.shape)
+        if harm is not None:
+            out[5:] = harm
         return out
 
     def velocities(self, c, force=None, torque_density=None, rho=None):

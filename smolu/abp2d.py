@@ -243,7 +243,7 @@ class ABP2D(LinearFV, pde.PDEBase):
                     np.zeros((nx, ny)))
         self._data(grid)
         ht = grid.discretization[2]
-        rho = c.sum(axis=2) * ht
+        rho = np.sum(c, axis=2) * ht  # (numpy's pairwise sum; a matmul with ones is not faster here)
         if self._pair is None:  # a local closure: the speed factor alone
             factor = self.closure.speed_factor(rho)
             return (_to_faces(factor, 0, px), _to_faces(factor, 1, py), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)),
