@@ -38,7 +38,7 @@ from particles.modes import SlipModes
 from .convolution import Convolution
 from .registry import get
 
-__all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS"]
+__all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS", "rpy_fourier", "rpy_fourier_monolayer"]
 
 #: uniaxial slip amplitudes accepted by the pair terms (those with pair flows)
 SLIP_KEYS = ("V2s", "V3t", "V3a", "V3s", "V4a")
@@ -135,9 +135,12 @@ class MonolayerPair:
         self.closure = get(closure)
         if not (np.isfinite(kT) and kT > 0):
             raise ValueError(f"kT must be a positive finite number, got {kT!r}")
-        if any(grid.periodic[:2]):
-            raise ValueError("monolayer pair terms need a free-space (non-periodic) x, y grid: periodic monolayer "
-                             "kernels are not available")
+        self.periodic = bool(grid.periodic[0] and grid.periodic[1])
+        if any(grid.periodic[:2]) and not self.periodic:
+            raise ValueError("mixed periodic and free x, y axes are not supported: both periodic or neither")
+        if self.periodic and (slip or self.closure.name not in ("mean_field", "ideal", "effective_speed")):
+            raise ValueError("periodic monolayers support the mean-field mobility term only (forces and the "
+                             "Brownian term, no slip): the quasi-2D Fourier kernel of RPY")
         self.kT = float(kT)
         self.b, self.eta = float(fluid.radius), float(fluid.viscosity)
         self.mu_t = float(fluid.mu_t)
@@ -187,6 +190,19 @@ class MonolayerPair:
         if not self.closure.hydrodynamic:
             self.conv = None
             return
+        if self.periodic:
+            def fourier(q):
+                tt, rt = rpy_fourier_monolayer(q, self.b, self.eta)
+                k = np.zeros(q.shape[:-1] + (3, 3), complex)
+                k[..., 0:2, 0:2] = tt
+                k[..., 2, 0:2] = rt
+                iq = 1j * q[..., :2]  # spectral gradient: the Brownian term acts on rho
+                k[..., 0:2, 2] = -self.kT * np.einsum("...ab,...b->...a", tt, iq)
+                k[..., 2, 2] = -self.kT * np.einsum("...b,...b->...", rt, iq)
+                return k
+
+            self.conv = Convolution(fourier, self.shape, self.spacing, periodic=True)
+            return
         kern = lambda r: _supersampled(self._kernel, r, self.spacing, sub)  # noqa: E731
         self.conv = Convolution(kern, self.shape, self.spacing, periodic=False)
 
@@ -197,6 +213,12 @@ class MonolayerPair:
         c = np.asarray(c, float)
         if c.shape != self.shape + (len(self._phi_theta),):
             raise ValueError(f"c must have the grid shape {self.shape + (len(self._phi_theta),)}, got {c.shape}")
+        if self.periodic:
+            if torque_density is not None and np.any(torque_density):
+                raise ValueError("torques are not supported in periodic monolayers")
+            rho = c.sum(axis=2) * ht if rho is None else rho
+            f = np.zeros((2,) + rho.shape) if force is None else np.asarray(force, float) * rho
+            return np.concatenate([f, rho[None]])
         harm = None
         if len(self._phi):  # theta harmonics (the first is rho) by one matrix product
             harm = (c.reshape(-1, c.shape[2]) @ (self._phi.T * ht)).T.reshape((-1,) + self.shape)
@@ -311,6 +333,39 @@ class FixedOrientationPair:
         if self.conv is None:
             return np.zeros((3,) + self.shape)
         return self.closure.pair_factor * self.conv(self.sources(rho, force))
+
+
+def rpy_fourier_monolayer(q, b, eta, nodes: int = 400):
+    """Quasi-2D Fourier kernels of spheres in the plane z = 0 of an unbounded fluid, periodic in x, y:
+    ``(M_TT (..., 2, 2), M_RT,z (..., 2))`` at in-plane wave vectors ``q`` (..., 3) (``q_z`` ignored), the
+    ``k_z`` integrals ``(1/2 pi) Int dk_z`` of the 3D transforms at ``k = (q, k_z)``: RPY
+    ``sinc(kb)^2 (I - kk/k^2)/(eta k^2)`` and ``Omega_z = (i/2) sinc(kb) j(kb) (k x F)_z/(eta k^2)``,
+    ``j(x) = 3 (sin x - x cos x)/x^3`` (rotational Faxen average over the receiving sphere). Gauss-Legendre in
+    ``t`` with ``k_z = |q| sinh t``; zero at q = 0 (zero mean flow). For ``b -> 0``:
+    ``M_TT = (2 I - q q/q^2)/(4 eta q)``, ``M_RT,z = (i/2) (q x .)_z/(2 eta q)``."""
+    q = np.asarray(q, float)[..., :2]
+    qq = np.sqrt((q**2).sum(-1))
+    t, w = np.polynomial.legendre.leggauss(nodes)
+    t, w = 40.0 * t, 40.0 * w  # |t| < 40: the integrand falls as 1/cosh t
+    tt = np.zeros(q.shape[:-1] + (2, 2))
+    rt = np.zeros(q.shape[:-1] + (2,), complex)
+    safe = np.where(qq > 0, qq, 1.0)
+    for tk, wk in zip(t, w):
+        kz = safe * np.sinh(tk)
+        jac = safe * np.cosh(tk) * wk / (2 * np.pi)
+        k2 = safe**2 + kz**2
+        kk = np.sqrt(k2)
+        x = kk * b
+        sinc = np.sin(x) / x
+        with np.errstate(invalid="ignore", divide="ignore"):
+            jr = np.where(x > 1e-4, 3 * (np.sin(x) - x * np.cos(x)) / x**3, 1 - x**2 / 10)
+        base = jac / (eta * k2)
+        proj = np.eye(2) - q[..., :, None] * q[..., None, :] / k2[..., None, None]
+        tt += (sinc**2 * base)[..., None, None] * proj
+        rt += (0.5j * sinc * jr * base)[..., None] * np.stack([-q[..., 1], q[..., 0]], -1)
+    tt = np.where((qq > 0)[..., None, None], tt, 0.0)
+    rt = np.where((qq > 0)[..., None], rt, 0.0)
+    return tt, rt
 
 
 def rpy_fourier(k, b, eta):

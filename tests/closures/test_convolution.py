@@ -100,3 +100,51 @@ def test_bad_input():
 
 def test_fft_floor_is_positive():
     assert 0 < fft_floor((16, 16), 2, 3, repeat=2) < 1.0
+
+
+def test_monolayer_fourier_kernel_point_limit():
+    """b -> 0: the k_z integrals have closed forms (2 I - qq/q^2)/(4 eta q) and (i/2)(q x .)_z/(2 eta q)."""
+    from closures.pair import rpy_fourier_monolayer
+
+    q = np.random.default_rng(5).normal(size=(40, 3))
+    tt, rt = rpy_fourier_monolayer(q, 1e-12, ETA)
+    qq = np.linalg.norm(q[:, :2], axis=1)
+    want_tt = (2 * np.eye(2) - np.einsum("na,nb->nab", q[:, :2], q[:, :2]) / qq[:, None, None] ** 2) / (
+        4 * ETA * qq[:, None, None])
+    want_rt = 0.5j * np.stack([-q[:, 1], q[:, 0]], -1) / (2 * ETA * qq[:, None])
+    assert np.allclose(tt, want_tt, rtol=1e-9)
+    assert np.allclose(rt, want_rt, rtol=1e-9)
+    # finite b: the sphere averages damp large q (sinc^2 < 1); at small q the correction is O(q b) (a 2D
+    # transform of the O(b^2/r^3) near field), so it falls tenfold from q = 0.01 to 0.001
+    qs = np.array([[0.001, 0, 0], [0.01, 0, 0], [3.0, 0, 0]])
+    ratio = rpy_fourier_monolayer(qs, B, ETA)[0][:, 1, 1] / rpy_fourier_monolayer(qs, 1e-12, ETA)[0][:, 1, 1]
+    assert 1 - ratio[0] < 1e-3 and abs((1 - ratio[1]) / (1 - ratio[0]) - 10) < 1.0 and ratio[2] < 0.5
+
+
+def test_periodic_monolayer_single_mode():
+    """MonolayerPair on a periodic grid: a force density F rho0 cos(q.x) gives U = Re(M_TT(q)) F rho0 cos(q.x)
+    (M_TT real), and W_z = -Im(M_RT(q) . F) rho0 sin(q.x), exactly."""
+    import particles
+    from closures.pair import MonolayerPair, rpy_fourier_monolayer
+    from smolu.abp2d import make_grid
+
+    fluid = particles.Unbounded(radius=B, viscosity=ETA)
+    n, L = 16, 20.0
+    grid = make_grid((0, L), (0, L), (n, n, 4), periodic=(True, True))
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    q = 2 * np.pi / L * np.array([1.0, 2.0, 0.0])
+    phase = q[0] * x + q[1] * y
+    rho = 2.0 + 0 * x  # uniform density: the Brownian term vanishes; force density F rho cos(q.x)
+    F = np.array([0.7, -0.4])
+    force = F[:, None, None] * np.cos(phase)
+    c = np.repeat(rho[:, :, None], 4, axis=2) / (2 * np.pi)
+    pair = MonolayerPair(fluid, kT=1.0, grid=grid, closure="mean_field")
+    u, w = pair.velocities(c, force)
+    tt, rt = rpy_fourier_monolayer(q[None], B, ETA)
+    want_u = (tt[0] @ F)[:, None, None] * 2.0 * np.cos(phase)
+    want_w = -(rt[0] @ F).imag * 2.0 * np.sin(phase)
+    assert np.allclose(u, want_u, atol=1e-12 * np.abs(want_u).max())
+    assert np.allclose(w, want_w, atol=1e-12 * np.abs(want_w).max())
+    assert np.abs(want_w).max() > 1e-3
+    with pytest.raises(ValueError, match="no slip"):
+        MonolayerPair(fluid, kT=1.0, grid=grid, closure="mean_field", slip={"V2s": 1.0})
