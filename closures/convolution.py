@@ -28,6 +28,9 @@ import time
 
 import numpy as np
 import scipy.fft as sfft
+from numba import prange
+
+from particles._jit import jit
 
 __all__ = ["Convolution", "direct_sum", "offsets", "fft_floor"]
 
@@ -107,6 +110,7 @@ class Convolution:
         self.n_out, self.n_in = kh.shape[-2:]
         # (n_out, n_in, *k) contiguous for the contraction
         self._kh = np.ascontiguousarray(np.moveaxis(kh, (-2, -1), (0, 1)))
+        self._kh_flat = self._kh.reshape(self.n_out, self.n_in, -1)
         self._axes = tuple(range(1, 1 + len(self.shape)))
 
     def __call__(self, sources) -> np.ndarray:
@@ -114,11 +118,24 @@ class Convolution:
         if s.shape != (self.n_in,) + self.shape:
             raise ValueError(f"sources must have shape {(self.n_in,) + self.shape}, got {s.shape}")
         sh = sfft.rfftn(s, s=self.padded, axes=self._axes, workers=self.workers)
-        uh = np.einsum("ab...,b...->a...", self._kh, sh)
+        uh = np.empty((self.n_out,) + sh.shape[1:], complex)
+        _contract(self._kh_flat, sh.reshape(self.n_in, -1), uh.reshape(self.n_out, -1))
         u = sfft.irfftn(uh, s=self.padded, axes=self._axes, workers=self.workers)
         if self.periodic:  # u = (1/N) sum_k K^(k) s^_k e^{i k x}: the box integral of K_per(x - y) s(y)
             return u
         return np.ascontiguousarray(u[(slice(None),) + tuple(slice(0, n) for n in self.shape)])
+
+
+@jit(parallel=True)
+def _contract(kh, sh, out):
+    """``out[a, k] = sum_b kh[a, b, k] sh[b, k]`` over flattened wave vectors k (parallel over k)."""
+    n_out, n_in, nk = kh.shape
+    for k in prange(nk):
+        for a in range(n_out):
+            acc = 0j
+            for b in range(n_in):
+                acc += kh[a, b, k] * sh[b, k]
+            out[a, k] = acc
 
 
 def direct_sum(kernel, sources, spacing) -> np.ndarray:

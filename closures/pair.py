@@ -32,6 +32,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from numba import prange
+
+from particles._jit import jit
 from particles.greens import unbounded as gu
 from particles.modes import SlipModes
 
@@ -55,6 +58,20 @@ def _check_slip(slip):
         if not np.isfinite(float(v)):
             raise ValueError(f"slip amplitude {k} must be finite, got {v!r}")
     return {k: float(v) for k, v in slip.items() if float(v) != 0.0}
+
+
+@jit(parallel=True)
+def _theta_moments(c, w, out):
+    """``out[h, i, j] = sum_k w[h, k] c[i, j, k]`` in one pass over c (parallel over i)."""
+    nx, ny, nt = c.shape
+    nh = w.shape[0]
+    for i in prange(nx):
+        for j in range(ny):
+            for h in range(nh):
+                acc = 0.0
+                for k in range(nt):
+                    acc += w[h, k] * c[i, j, k]
+                out[h, i, j] = acc
 
 
 def _slip_velocity(r, p, slip, b, greens=gu):
@@ -220,8 +237,9 @@ class MonolayerPair:
             f = np.zeros((2,) + rho.shape) if force is None else np.asarray(force, float) * rho
             return np.concatenate([f, rho[None]])
         harm = None
-        if len(self._phi):  # theta harmonics (the first is rho) by one matrix product
-            harm = (c.reshape(-1, c.shape[2]) @ (self._phi.T * ht)).T.reshape((-1,) + self.shape)
+        if len(self._phi):  # theta harmonics (the first is rho), one compiled pass over c
+            harm = np.empty((len(self._phi),) + self.shape)
+            _theta_moments(np.ascontiguousarray(c), self._phi * ht, harm)
             rho = harm[0] if rho is None else rho
         rho = c.sum(axis=2) * ht if rho is None else rho
         out = np.empty((self.conv.n_in,) + rho.shape)

@@ -1,7 +1,11 @@
 """One place for numba flags.
 
-``fastmath`` uses only value-safe flags: reassociation/contraction (so reductions vectorise) and
-no-signed-zeros/reciprocal approximations; never ``nnan``/``ninf``, so NaN and inf propagate.
+``fastmath`` never uses ``nnan``/``ninf``, so NaN and inf propagate. The default, REPRODUCIBLE_FASTMATH
+(no-signed-zeros, reciprocal approximations), gives the same bits whether a kernel was compiled in this process
+or loaded from the numba cache: with reassociation/contraction allowed, the abp2d right-hand side compiled fresh
+and the cached one differed in the last bit of some cells (measured), which breaks "a resumed run ends in the
+bits of an uninterrupted one" across processes. SAFE_FASTMATH adds reassociation and contraction (reductions
+vectorise); the pair sums of :mod:`particles._unbounded_kernels` opt in, their results are not checkpointed.
 ``NUMBA_CACHE_DIR`` / ``cache=True`` keeps compiled kernels between runs.
 """
 
@@ -10,10 +14,11 @@ from __future__ import annotations
 import numba
 
 SAFE_FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
+REPRODUCIBLE_FASTMATH = {"nsz", "arcp"}
 
 
 def jit(*args, parallel: bool = False, **kwargs):
-    kwargs.setdefault("fastmath", SAFE_FASTMATH)
+    kwargs.setdefault("fastmath", REPRODUCIBLE_FASTMATH)
     kwargs.setdefault("cache", True)
     kwargs.setdefault("nogil", True)
     return numba.njit(*args, parallel=parallel, **kwargs)

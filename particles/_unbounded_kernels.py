@@ -17,10 +17,10 @@ import math
 import numpy as np
 from numba import prange
 
-from ._jit import jit
+from ._jit import SAFE_FASTMATH, jit
 
 
-@jit(inline="always")
+@jit(inline="always", fastmath=SAFE_FASTMATH)
 def _sym2_dot(e, j, dx, dy, dz):
     ax = e[0, j] * dx + e[1, j] * dy + e[2, j] * dz
     ay = e[1, j] * dx + e[3, j] * dy + e[4, j] * dz
@@ -28,7 +28,7 @@ def _sym2_dot(e, j, dx, dy, dz):
     return ax, ay, az
 
 
-@jit(inline="always")
+@jit(inline="always", fastmath=SAFE_FASTMATH)
 def _sym3_dot(s, j, dx, dy, dz):
     xx, xy, xz, yy, yz, zz = dx * dx, dx * dy, dx * dz, dy * dy, dy * dz, dz * dz
     ax = s[0, j] * xx + s[3, j] * yy + s[5, j] * zz + 2.0 * (s[1, j] * xy + s[2, j] * xz + s[4, j] * yz)
@@ -37,7 +37,7 @@ def _sym3_dot(s, j, dx, dy, dz):
     return ax, ay, az
 
 
-@jit(inline="always")
+@jit(inline="always", fastmath=SAFE_FASTMATH)
 def _inverse_powers(r2):
     """1/r, 1/r^2, 1/r^3, 1/r^5, 1/r^7; all zero for r = 0 (the self pair drops out of every term)."""
     idr = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
@@ -47,12 +47,12 @@ def _inverse_powers(r2):
     return idr, idr2, idr3, idr5, idr5 * idr2
 
 
-@jit(inline="always")
+@jit(inline="always", fastmath=SAFE_FASTMATH)
 def _cross(ax, ay, az, bx, by, bz):
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@jit(inline="always")
+@jit(inline="always", fastmath=SAFE_FASTMATH)
 def _phi2(e, j, dx, dy, dz, idr2, idr5):
     """E.x, phi = x.E.x/r^5 and grad(phi) for the symmetric rank-2 tensor of source j."""
     ex, ey, ez = _sym2_dot(e, j, dx, dy, dz)
@@ -61,7 +61,7 @@ def _phi2(e, j, dx, dy, dz, idr2, idr5):
         2.0 * ez * idr5 - 5.0 * phi * dz * idr2
 
 
-@jit(inline="always")
+@jit(inline="always", fastmath=SAFE_FASTMATH)
 def _psi3(s, j, dx, dy, dz, idr2, idr7):
     """S:xx, psi = S:xxx/r^7 and grad(psi) for the symmetric rank-3 tensor of source j."""
     sx, sy, sz = _sym3_dot(s, j, dx, dy, dz)
@@ -70,7 +70,7 @@ def _psi3(s, j, dx, dy, dz, idr2, idr7):
         3.0 * sz * idr7 - 7.0 * psi * dz * idr2
 
 
-@jit(inline="always")
+@jit(inline="always", fastmath=SAFE_FASTMATH)
 def _flow_3t(v, j, dx, dy, dz, idr3, idr5, b3):
     ux, uy, uz = v[0, j], v[1, j], v[2, j]
     xv = 3.0 * (dx * ux + dy * uy + dz * uz) * idr5
@@ -78,14 +78,14 @@ def _flow_3t(v, j, dx, dy, dz, idr3, idr5, b3):
     return k * (xv * dx - ux * idr3), k * (xv * dy - uy * idr3), k * (xv * dz - uz * idr3)
 
 
-@jit(inline="always")
+@jit(inline="always", fastmath=SAFE_FASTMATH)
 def _swirl(ax, ay, az, dx, dy, dz, q):
     """q x x a: the toroidal 3a (a = A.x, q = -b^3/(9 r^5)) and 4a (a = B:xx, q = -b^4/(60 r^7)) flows."""
     cx, cy, cz = _cross(dx, dy, dz, ax, ay, az)
     return q * cx, q * cy, q * cz
 
 
-@jit(parallel=True)
+@jit(parallel=True, fastmath=SAFE_FASTMATH)
 def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg):
     """Add pair contributions (j != i) to vel, omg (3, N): mobility (far RPY) and propulsion.
 
@@ -184,7 +184,7 @@ def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta
         omg[2, i] += wz
 
 
-@jit(parallel=True)
+@jit(parallel=True, fastmath=SAFE_FASTMATH)
 def flow_kernel(points, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, prs):
     """Fluid velocity vel (3, P) and pressure prs (P,) at field points from N spheres.
 

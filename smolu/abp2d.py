@@ -100,7 +100,7 @@ def _flux(u, cl, cr, d, h, central):
     return a - d * (cr - cl) / h
 
 
-@jit(parallel=True)
+@jit(parallel=True)  # default flags: the same bits compiled fresh or cached (resume == uninterrupted)
 def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out):
     """Net face fluxes per cell, each y and theta face flux evaluated once (carried along j and k).
 
