@@ -41,7 +41,7 @@ from particles.modes import SlipModes
 from .convolution import Convolution
 from .registry import get
 
-__all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS", "rpy_fourier", "rpy_fourier_monolayer"]
+__all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS", "rpy_fourier", "rpy_fourier_monolayer", "slip_fourier"]
 
 #: uniaxial slip amplitudes accepted by the pair terms (those with pair flows)
 SLIP_KEYS = ("V2s", "V3t", "V3a", "V3s", "V4a")
@@ -304,8 +304,8 @@ class FixedOrientationPair:
         self.periodic = all(grid.periodic)
         if any(grid.periodic) and not self.periodic:
             raise ValueError("mixed periodic and free axes are not supported: all periodic or none")
-        if self.periodic and (self.slip or not isinstance(self.closure, type(get("mean_field")))):
-            raise ValueError("periodic boxes support the mean-field mobility term only (Fourier RPY)")
+        if self.periodic and (set(self.slip) - {"V2s", "V3t"} or not isinstance(self.closure, type(get("mean_field")))):
+            raise ValueError("periodic boxes support the mean-field closure with 2s and 3t slip only (Fourier kernels)")
         if not self.closure.hydrodynamic:
             self.conv = None
             return
@@ -333,6 +333,8 @@ class FixedOrientationPair:
         out[..., :, 0:3] = m
         # Brownian part in Fourier: -kT M^(k) . (i k rho^), the gradient spectral
         out[..., :, 3] = -self.kT * np.einsum("...ab,...b->...a", m, 1j * k)
+        if self.slip:  # the neighbours' slip acts on rho too
+            out[..., :, 3] += slip_fourier(k, self.p, self.slip, self.b)
         return out
 
     def sources(self, rho, force=None):
@@ -351,6 +353,40 @@ class FixedOrientationPair:
         if self.conv is None:
             return np.zeros((3,) + self.shape)
         return self.closure.pair_factor * self.conv(self.sources(rho, force))
+
+
+def slip_fourier(k, p, slip, b):
+    """Fourier transforms (..., 3) of the propulsion kernels of a neighbour with fixed orientation p, for a
+    periodic box (k = 0 dropped by the caller's convolution):
+
+    * 2s: ``pi^(T,2s).E = -(20 pi eta b^2/3) F^0 F^1 d_k G_ij E_jk`` (x the offset from the source; the exterior
+      flow is the stresslet plus its Faxen corrections) ->
+      ``-(20 pi b^2/3) sinc(kb) j(kb) i (I - k k/k^2).(E.k)/k^2``, ``E = V2s Y2(p)``;
+    * 3t: ``pi^(T,3t).V = (b^3/45) grad grad(1/r).V`` (a potential flow) -> ``-(4 pi b^3/45) sinc(kb)^2 k (k.V)/k^2``,
+      ``V = V3t p``.
+
+    ``sinc = sin x/x`` and ``j = 3 (sin x - x cos x)/x^3`` share the first two Taylor terms of the Faxen operators
+    ``1 + b^2 lap/6`` and ``1 + b^2 lap/10``; the higher ones act on biharmonic fields and vanish outside the
+    spheres, so the kernels are exact for r > 2b and regular inside."""
+    k = np.asarray(k, float)
+    k2 = np.einsum("...a,...a->...", k, k)
+    kk = np.sqrt(k2)
+    x = kk * b
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sinc = np.where(x > 0, np.sin(x) / np.where(x > 0, x, 1.0), 1.0)
+        jr = np.where(x > 1e-4, 3 * (np.sin(x) - x * np.cos(x)) / np.where(x > 1e-4, x, 1.0) ** 3, 1 - x**2 / 10)
+        inv = np.where(k2 > 0, 1.0 / np.where(k2 > 0, k2, 1.0), 0.0)
+    out = np.zeros(k.shape, complex)
+    p = np.asarray(p, float)
+    if slip.get("V2s", 0.0):
+        e = slip["V2s"] * (np.outer(p, p) - np.eye(3) / 3)
+        ek = np.einsum("ab,...b->...a", e, k)
+        proj = ek - k * (np.einsum("...a,...a->...", k, ek) * inv)[..., None]
+        out += -(20 * np.pi * b**2 / 3) * (sinc * jr * inv)[..., None] * 1j * proj
+    if slip.get("V3t", 0.0):
+        v = slip["V3t"] * p
+        out += -(4 * np.pi * b**3 / 45) * (sinc**2 * inv * np.einsum("...a,a->...", k, v))[..., None] * k
+    return out
 
 
 def rpy_fourier_monolayer(q, b, eta, nodes: int = 400):

@@ -193,3 +193,32 @@ def test_rotation_covariance_of_the_monolayer_pair_term():
     assert np.allclose(u_r[0], -rot(u[1]), rtol=1e-10, atol=1e-12 * np.abs(u).max())
     assert np.allclose(u_r[1], rot(u[0]), rtol=1e-10, atol=1e-12 * np.abs(u).max())
     assert np.allclose(w_r, rot(w), rtol=1e-10, atol=1e-12 * np.abs(w).max())
+
+
+def test_periodic_slip_kernels_converge_to_the_free_space_kernels():
+    """Periodic box, fixed orientation, 2s + 3t slip: the Fourier kernels (slip_fourier) applied to a Gaussian blob
+    equal the direct sum of the real-space propulsion kernels (cut at r < 2b) up to the periodic images, which fall
+    as L^-3 (8x per doubling; here 1.7 % at L = 64 and 0.2 % at L = 128, 8.5 b from the blob)."""
+    p = np.array([0.3, -0.2, 0.93])
+    p /= np.linalg.norm(p)
+    slip = {"V2s": 1.0, "V3t": 2.0}
+    modes = particles.SlipModes.uniaxial(np.array([p]), **slip)
+    errs = []
+    for n in (64, 128):
+        L = float(n)
+        grid = pde.CartesianGrid([(0, L)] * 3, [n] * 3, periodic=True)
+        X = np.meshgrid(*grid.axes_coords, indexing="ij")
+        c0 = np.full(3, L / 2)
+        rho = np.exp(-sum((x - c) ** 2 for x, c in zip(X, c0)) / (2 * 1.5**2))
+        rho /= rho.sum()
+        u = FixedOrientationPair(FLUID, kT=1e-12, grid=grid, orientation=p, closure="mean_field",
+                                 slip=slip).velocity(rho)  # grid spacing 1: rho sums to one particle
+        idx = (n // 2 + 8, n // 2, n // 2)
+        R = np.array([x[idx] for x in X])
+        sel = rho > 1e-14 * rho.max()
+        d = R - np.stack([x[sel] for x in X], -1)
+        far = np.linalg.norm(d, axis=1) >= 2 * B
+        want = sum(gu.propulsion_t(m, d[far], modes.full(m)[0], B) for m in ("2s", "3t"))
+        want = (want * rho[sel][far, None]).sum(0)
+        errs.append(np.abs(u[(slice(None),) + idx] - want).max() / np.abs(want).max())
+    assert errs[1] < 5e-3 and errs[0] / errs[1] > 4
