@@ -172,6 +172,7 @@ class MonolayerPair:
         self._phi = [np.ones_like(th)]
         for m in range(1, self.order + 1):
             self._phi += [np.cos(m * th), np.sin(m * th)]
+        self._moment_rows = np.array(self._phi)  # rho and the harmonics the slip couples to
         self._phi = np.array(self._phi) if self.slip else np.zeros((0, nt))
         self._build(int(supersample))
 
@@ -223,7 +224,17 @@ class MonolayerPair:
         kern = lambda r: _supersampled(self._kernel, r, self.spacing, sub)  # noqa: E731
         self.conv = Convolution(kern, self.shape, self.spacing, periodic=False)
 
-    def sources(self, c, force=None, torque_density=None, rho=None):
+    def moments(self, c) -> np.ndarray:
+        """``[rho, Int cos(theta) c dtheta, Int sin(theta) c dtheta, ...]`` (1 + 2 order, nx, ny) in one compiled
+        pass over c1 (nx, ny, nt); row 0 is the number density rho."""
+        c = np.asarray(c, float)
+        if c.shape != self.shape + (len(self._phi_theta),):
+            raise ValueError(f"c must have the grid shape {self.shape + (len(self._phi_theta),)}, got {c.shape}")
+        out = np.empty((len(self._moment_rows),) + self.shape)
+        _theta_moments(np.ascontiguousarray(c), self._moment_rows * self.ht, out)
+        return out
+
+    def sources(self, c, force=None, torque_density=None, rho=None, harmonics=None):
         """Source fields (n_in, nx, ny) from c1 (nx, ny, nt), the external force at the cell centres (2, nx, ny)
         (independent of theta: ``f = F rho``) and the torque density ``tau_z = Int T_z c1 dtheta`` (nx, ny)."""
         ht = self.ht
@@ -236,12 +247,9 @@ class MonolayerPair:
             rho = c.sum(axis=2) * ht if rho is None else rho
             f = np.zeros((2,) + rho.shape) if force is None else np.asarray(force, float) * rho
             return np.concatenate([f, rho[None]])
-        harm = None
-        if len(self._phi):  # theta harmonics (the first is rho), one compiled pass over c
-            harm = np.empty((len(self._phi),) + self.shape)
-            _theta_moments(np.ascontiguousarray(c), self._phi * ht, harm)
-            rho = harm[0] if rho is None else rho
-        rho = c.sum(axis=2) * ht if rho is None else rho
+        harm = harmonics if harmonics is not None else (self.moments(c) if len(self._phi) else None)
+        if rho is None:
+            rho = harm[0] if harm is not None else c.sum(axis=2) * ht
         out = np.empty((self.conv.n_in,) + rho.shape)
         if force is None:
             out[0:2] = 0.0
@@ -249,16 +257,16 @@ class MonolayerPair:
             np.multiply(force, rho, out=out[0:2])
         out[2:4] = _gradient(rho, self.spacing)
         out[4] = 0.0 if torque_density is None else torque_density
-        if harm is not None:
+        if len(self._phi):
             out[5:] = harm
         return out
 
-    def velocities(self, c, force=None, torque_density=None, rho=None):
+    def velocities(self, c, force=None, torque_density=None, rho=None, harmonics=None):
         """``(U (2, nx, ny), W_z (nx, ny))`` at cell centres for c1 (nx, ny, nt) [velocity, 1/time]
-        (``rho = Int c1 dtheta`` may be passed if already computed)."""
+        (``rho`` or the :meth:`moments` may be passed if already computed)."""
         if self.conv is None:
             return np.zeros((2,) + self.shape), np.zeros(self.shape)
-        out = self.conv(self.sources(c, force, torque_density, rho))
+        out = self.conv(self.sources(c, force, torque_density, rho, harmonics))
         if self.closure.pair_factor != 1.0:
             out *= self.closure.pair_factor
         return out[:2], out[2]

@@ -243,7 +243,8 @@ class ABP2D(LinearFV, pde.PDEBase):
                     np.zeros((nx, ny)))
         self._data(grid)
         ht = grid.discretization[2]
-        rho = np.sum(c, axis=2) * ht  # (numpy's pairwise sum; a matmul with ones is not faster here)
+        harm = self._pair.moments(c) if self._pair is not None else None  # one compiled pass: rho and harmonics
+        rho = harm[0] if harm is not None else np.sum(c, axis=2) * ht
         if self._pair is None:  # a local closure: the speed factor alone
             factor = self.closure.speed_factor(rho)
             return (_to_faces(factor, 0, px), _to_faces(factor, 1, py), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)),
@@ -254,7 +255,7 @@ class ABP2D(LinearFV, pde.PDEBase):
                                 self.external_torque(grid))
         sx, sy, force, torque = self._cache[key]
         tau = (c * torque[None]).sum(axis=2) * ht if self.wall_torque else self.torque * rho
-        u, w = self._pair.velocities(c, force, tau, rho=rho)
+        u, w = self._pair.velocities(c, force, tau, rho=rho, harmonics=harm)
         return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), w
 
     def _check_resolution(self, grid):
