@@ -7,6 +7,7 @@ ideal              no two-body term (the one-body equation alone)
 mean_field         ``g = 1`` (slip kernels, which have no overlap form, are cut at ``r < 2b``)
 excluded_volume    ``g = Theta(r - 2b)``: hard spheres at low density
 tabulated          ``g(r)`` from a table (file or ensemble estimate), 1 beyond its last point
+wca                ``g = exp(-U_WCA(r)/kT)``: soft (WCA) spheres at low density
 effective_speed    no pair flows; the local speed ``v(rho) = v0 (1 - rho/rho*)`` (Bialke, Loewen,
                    Speck, EPL 101, 20002 (2013)) for motility-induced phase separation
 =================  ===========================================================================
@@ -24,7 +25,7 @@ import dataclasses
 import numpy as np
 
 __all__ = ["Closure", "get", "names", "register", "Ideal", "MeanField", "ExcludedVolume", "Tabulated",
-           "EffectiveSpeed"]
+           "EffectiveSpeed", "WCA"]
 
 _REGISTRY: dict[str, type] = {}
 
@@ -150,6 +151,36 @@ class Tabulated(Closure):
 
     def g(self, r, b):
         return np.interp(np.asarray(r, float), self.r, self.g_values, right=1.0)
+
+
+@register
+@dataclasses.dataclass(frozen=True)
+class WCA(Closure):
+    """Weeks-Chandler-Andersen spheres at low density: ``g = exp(-U/kT)``,
+    ``U = 4 eps [(sigma/r)^12 - (sigma/r)^6] + eps`` for ``r < 2^(1/6) sigma`` (0 beyond); ``epsilon_kT = eps/kT``,
+    ``sigma`` in units of the radius b (default 2/2^(1/6): the repulsion ends at contact, r = 2b). With this g the
+    Boltzmann identity ``F_12 g = kT grad_1 g`` is exact, so the steric term is the WCA force itself."""
+
+    epsilon_kT: float = 1.0
+    sigma: float = 2.0 / 2 ** (1 / 6)
+    n_particles: int | None = None
+    name = "wca"
+
+    def __post_init__(self):
+        if not (np.isfinite(self.epsilon_kT) and self.epsilon_kT >= 0):
+            raise ValueError(f"epsilon_kT must be a finite number >= 0, got {self.epsilon_kT!r}")
+        if not (np.isfinite(self.sigma) and self.sigma > 0):
+            raise ValueError(f"sigma must be a positive length (in units of b), got {self.sigma!r}")
+        self._check_n()
+
+    def g(self, r, b):
+        r = np.asarray(r, float)
+        s = self.sigma * b
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            x = (s / np.where(r > 0, r, 1.0)) ** 6
+            u = np.where(r < 2 ** (1 / 6) * s, 4 * self.epsilon_kT * (x * x - x) + self.epsilon_kT, 0.0)
+            g = np.exp(-u)
+        return np.where(r > 0, g, 0.0 if self.epsilon_kT > 0 else 1.0)
 
 
 @register

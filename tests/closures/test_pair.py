@@ -222,3 +222,22 @@ def test_periodic_slip_kernels_converge_to_the_free_space_kernels():
         want = (want * rho[sel][far, None]).sum(0)
         errs.append(np.abs(u[(slice(None),) + idx] - want).max() / np.abs(want).max())
     assert errs[1] < 5e-3 and errs[0] / errs[1] > 4
+
+
+def test_wca_closure_limits():
+    """WCA with eps = 0 is the mean field (g = 1); with a very stiff repulsion it approaches excluded volume."""
+    from closures import registry
+
+    grid = make_grid((-6, 6), (-6, 6), (16, 16, 8))
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    c = np.repeat(np.exp(-(x**2 + y**2) / 4)[:, :, None], 8, axis=2) * (1 + 0.2 * np.cos(grid.axes_coords[2]))
+    force = np.stack([-x, -y])
+    vel = {}
+    for name, cl in (("mf", "mean_field"), ("w0", registry.get("wca", epsilon_kT=0.0)),
+                     ("ev", "excluded_volume"), ("w_hard", registry.get("wca", epsilon_kT=1e4))):
+        u, w = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=cl, slip={"V2s": 0.5}, supersample=4).velocities(c, force)
+        vel[name] = np.concatenate([u, w[None]])
+    assert np.allclose(vel["w0"], vel["mf"], rtol=1e-13, atol=1e-15)
+    scale = np.abs(vel["ev"]).max()
+    assert np.abs(vel["w_hard"] - vel["ev"]).max() < 0.05 * scale
+    assert np.abs(vel["mf"] - vel["ev"]).max() > 0.2 * scale  # the limits are really different

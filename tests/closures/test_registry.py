@@ -7,7 +7,7 @@ from closures import registry
 
 
 def test_names_and_unknown():
-    assert registry.names() == ["effective_speed", "excluded_volume", "ideal", "mean_field", "tabulated"]
+    assert registry.names() == ["effective_speed", "excluded_volume", "ideal", "mean_field", "tabulated", "wca"]
     with pytest.raises(ValueError, match=r"unknown closure 'kirkwood'; valid: \['effective_speed'"):
         registry.get("kirkwood")
 
@@ -51,3 +51,17 @@ def test_closed_system_pair_factor():
     assert registry.get("tabulated", r=[0, 1], g=[1, 1], n_particles=2).pair_factor == 0.5
     with pytest.raises(ValueError, match="n_particles"):
         registry.get("mean_field", n_particles=1)
+
+
+def test_wca_closure():
+    w = registry.get("wca", epsilon_kT=2.0)
+    r = np.array([1.5, 2.0 - 1e-9, 2.0, 3.0])
+    g = w.g(r, 1.0)
+    assert g[0] < 1e-10 and abs(g[1] - 1) < 1e-6 and g[2] == 1.0 and g[3] == 1.0  # repulsion ends at contact
+    # g = exp(-U/kT) at one point by hand: r = 1.9, sigma = 2/2^(1/6)
+    s = 2 / 2 ** (1 / 6)
+    u = 4 * 2.0 * ((s / 1.9) ** 12 - (s / 1.9) ** 6) + 2.0
+    assert np.isclose(w.g(np.array([1.9]), 1.0)[0], np.exp(-u), rtol=1e-12)
+    assert np.array_equal(registry.get("wca", epsilon_kT=0.0).g(r, 1.0), np.ones(4))
+    with pytest.raises(ValueError, match="epsilon_kT"):
+        registry.get("wca", epsilon_kT=-1.0)
