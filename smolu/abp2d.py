@@ -33,7 +33,7 @@ from numba import prange
 
 from particles._jit import jit
 
-from .fv import LinearFV, flux_matrix, steady_state
+from .fv import AndersonMixer, LinearFV, flux_matrix, steady_state
 
 __all__ = ["ABP2D", "make_grid"]
 
@@ -357,7 +357,7 @@ class ABP2D(LinearFV, pde.PDEBase):
             a[j, j] = 1.0
             lu = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A")
             rhs = self.make_evolution_rate(pde.ScalarField(grid, c0.reshape(grid.shape)), None)
-            dc_hist, df_hist, c_prev, f_prev = [], [], None, None
+            mixer = AndersonMixer(history, mixing)
         for it in range(max_iter):
             if method == "picard":
                 new = steady_state(self.matrix(grid, c.reshape(grid.shape)), grid.shape, vol, mass).ravel()
@@ -369,16 +369,7 @@ class ABP2D(LinearFV, pde.PDEBase):
                 y = lu.solve(res)
                 y -= c0 * (y.sum() / c0.sum())
                 f = -y
-                if c_prev is not None and history:
-                    dc_hist = (dc_hist + [c - c_prev])[-history:]
-                    df_hist = (df_hist + [f - f_prev])[-history:]
-                c_prev, f_prev = c.copy(), f.copy()
-                step = mixing * f
-                if df_hist:
-                    d_f = np.stack(df_hist, axis=1)
-                    gamma = np.linalg.lstsq(d_f, f, rcond=None)[0]
-                    step -= (np.stack(dc_hist, axis=1) + mixing * d_f) @ gamma
-                c = c + step
+                c = mixer.update(c, f)
             change = np.abs(f).max() / np.abs(c).max()
             if not np.isfinite(change):
                 raise RuntimeError(f"the steady-state iteration diverged at iteration {it + 1}")

@@ -52,7 +52,7 @@ from particles.brownian.forces import SphericalConfinement
 from particles.modes import SlipModes
 
 from .abp2d import _to_faces
-from .fv import flux_matrix
+from .fv import AndersonMixer, flux_matrix
 
 __all__ = ["ConfinedDipoles3D", "make_confinement_grid"]
 
@@ -383,8 +383,7 @@ class ConfinedDipoles3D(pde.PDEBase):
         if self.nonlinear:
             c0 = d["c0"].ravel()
             lu, j = d["lu0"], d["pin0"]
-            dc_hist, df_hist = [], []
-            c_prev = f_prev = None
+            mixer = AndersonMixer(history, mixing)
             for it in range(1, max_iter + 1):
                 if method == "picard":
                     lu_k, jk = self._pinned_lu(grid, self.matrix(grid, c.reshape(grid.shape)))
@@ -400,17 +399,7 @@ class ConfinedDipoles3D(pde.PDEBase):
                     y = lu.solve(res)
                     y -= c0 * (y.sum() * vol) / (c0.sum() * vol)  # L0^+ r with zero mass
                     f = -y
-                    if c_prev is not None and history:
-                        dc_hist.append(c - c_prev)
-                        df_hist.append(f - f_prev)
-                        dc_hist, df_hist = dc_hist[-history:], df_hist[-history:]
-                    c_prev, f_prev = c.copy(), f.copy()
-                    step = mixing * f
-                    if df_hist:
-                        dF = np.stack(df_hist, axis=1)
-                        gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
-                        step -= (np.stack(dc_hist, axis=1) + mixing * dF) @ gamma
-                    c = c + step
+                    c = mixer.update(c, f)
                 change = np.abs(f).max() / np.abs(c).max()
                 if not np.isfinite(change):
                     raise RuntimeError(f"the steady-state iteration diverged at iteration {it}")

@@ -14,7 +14,7 @@ import pde
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["flux_matrix", "steady_state", "LinearFV"]
+__all__ = ["flux_matrix", "steady_state", "LinearFV", "AndersonMixer"]
 
 
 def flux_matrix(shape, spacing, periodic, velocities, diffusivities, scheme: str = "upwind") -> sp.csr_matrix:
@@ -72,6 +72,32 @@ def steady_state(matrix: sp.spmatrix, shape, cell_volume: float, mass: float = 1
             break
         j = int(np.argmax(np.abs(c)))
     return (c * mass / (c.sum() * cell_volume)).reshape(shape)
+
+
+class AndersonMixer:
+    """Anderson mixing for a fixed-point iteration ``c <- c + f(c)`` (``f`` a preconditioned residual):
+    ``update(c, f)`` returns ``c + mixing f`` corrected by the least-squares combination of the last ``history``
+    differences of iterates and residuals (``history = 0``: plain damped iteration)."""
+
+    def __init__(self, history: int = 6, mixing: float = 1.0):
+        if int(history) < 0:
+            raise ValueError(f"history must be >= 0, got {history!r}")
+        if not 0 < mixing <= 1:
+            raise ValueError(f"mixing must be in (0, 1], got {mixing!r}")
+        self.history, self.mixing = int(history), float(mixing)
+        self._dc, self._df, self._c, self._f = [], [], None, None
+
+    def update(self, c: np.ndarray, f: np.ndarray) -> np.ndarray:
+        if self._c is not None and self.history:
+            self._dc = (self._dc + [c - self._c])[-self.history:]
+            self._df = (self._df + [f - self._f])[-self.history:]
+        self._c, self._f = c.copy(), f.copy()
+        step = self.mixing * f
+        if self._df:
+            d_f = np.stack(self._df, axis=1)
+            gamma = np.linalg.lstsq(d_f, f, rcond=None)[0]
+            step -= (np.stack(self._dc, axis=1) + self.mixing * d_f) @ gamma
+        return c + step
 
 
 class LinearFV:
