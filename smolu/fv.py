@@ -14,7 +14,7 @@ import pde
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["flux_matrix", "steady_state", "LinearFV", "AndersonMixer"]
+__all__ = ["flux_matrix", "pinned_null_vector", "steady_state", "LinearFV", "AndersonMixer"]
 
 
 def flux_matrix(shape, spacing, periodic, velocities, diffusivities, scheme: str = "upwind") -> sp.csr_matrix:
@@ -55,12 +55,13 @@ def flux_matrix(shape, spacing, periodic, velocities, diffusivities, scheme: str
     return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, m))
 
 
-def steady_state(matrix: sp.spmatrix, shape, cell_volume: float, mass: float = 1.0) -> np.ndarray:
-    """Null vector of a conservative operator, normalised to ``mass``: sparse LU (SuperLU,
-    ``MMD_AT_PLUS_A`` ordering) with one cell value pinned (its row replaced by the identity, which keeps
-    the matrix sparse); the centre cell first, re-pinned at the maximum if it was nearly empty."""
+def pinned_null_vector(matrix: sp.spmatrix, shape, cells: int | None = None) -> np.ndarray:
+    """Unnormalised null vector of a conservative operator: sparse LU (SuperLU, ``MMD_AT_PLUS_A``) with one value
+    pinned (its row replaced by the identity, which keeps the matrix sparse): the centre cell of ``shape`` first,
+    re-pinned at the largest of the first ``cells`` entries (default all) if it was nearly empty."""
     a0 = matrix.tolil()
     j = int(np.ravel_multi_index(tuple(n // 2 for n in shape), shape))
+    scope = slice(None) if cells is None else slice(0, int(cells))
     for _ in range(2):
         a = a0.copy()
         a[j, :] = 0.0
@@ -68,9 +69,15 @@ def steady_state(matrix: sp.spmatrix, shape, cell_volume: float, mass: float = 1
         b = np.zeros(a.shape[0])
         b[j] = 1.0
         c = spla.spsolve(a.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
-        if abs(c[j]) >= 1e-3 * np.abs(c).max():
+        if abs(c[j]) >= 1e-3 * np.abs(c[scope]).max():
             break
-        j = int(np.argmax(np.abs(c)))
+        j = int(np.argmax(np.abs(c[scope])))
+    return c
+
+
+def steady_state(matrix: sp.spmatrix, shape, cell_volume: float, mass: float = 1.0) -> np.ndarray:
+    """Null vector of a conservative operator (:func:`pinned_null_vector`), normalised to ``mass``."""
+    c = pinned_null_vector(matrix, shape)
     return (c * mass / (c.sum() * cell_volume)).reshape(shape)
 
 

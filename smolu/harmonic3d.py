@@ -68,7 +68,7 @@ from scipy.special import sph_harm_y
 
 from particles._jit import jit
 
-from .fv import LinearFV
+from .fv import LinearFV, pinned_null_vector
 
 __all__ = [
     "ABPHarmonic3D",
@@ -745,21 +745,8 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
         return make_state(grid, self.L, c * (mass / total))
 
     def _steady_direct(self, grid):
-        a0 = self.matrix(grid)
-        shape = tuple(grid.shape)
-        ncell = int(np.prod(shape))
-        j = int(np.ravel_multi_index(tuple(n // 2 for n in shape), shape))  # c_00 in the centre cell
-        for _ in range(2):
-            a = a0.tolil()
-            a[j, :] = 0.0
-            a[j, j] = 1.0
-            b = np.zeros(a.shape[0])
-            b[j] = 1.0
-            c = spla.spsolve(a.tocsc(), b, permc_spec="MMD_AT_PLUS_A")
-            if abs(c[j]) >= 1e-3 * np.abs(c[:ncell]).max():
-                break
-            j = int(np.argmax(np.abs(c[:ncell])))
-        return c
+        shape = tuple(grid.shape)  # pinned: c_00 in the centre cell (the first prod(shape) entries are c_00)
+        return pinned_null_vector(self.matrix(grid), shape, cells=int(np.prod(shape)))
 
     def _steady_iterative(self, grid, tol, maxiter):
         shape = tuple(grid.shape)
