@@ -110,10 +110,11 @@ def _supersampled(fn, r, spacing, sub: int):
     return acc / sub**d
 
 
-def _mobility_blocks(r, b, eta, closure, mu_t, greens=gu):
-    """``(g mu^TT, -kT-free Brownian kernel g mu^TT + mu_T (1 - g) I, g mu^RT, g mu^TR, g mu^RR)`` at r."""
+def _mobility_blocks(r, b, eta, gval, mu_t, greens=gu):
+    """``(g mu^TT, -kT-free Brownian kernel g mu^TT + mu_T (1 - g) I, g mu^RT, g mu^TR, g mu^RR)`` at r, with
+    ``gval`` the pair correlation at the offsets (...)."""
     rr = np.linalg.norm(r, axis=-1)
-    g = closure.g(rr, b)[..., None, None]
+    g = np.asarray(gval, float)[..., None, None]
     rsafe = np.where(rr[..., None] > 0, r, np.array([1e-9 * b, 0, 0]))
     tt = greens.mu_tt(rsafe, b, eta)
     rt = greens.mu_rt(rsafe, b, eta)
@@ -128,26 +129,55 @@ def _mobility_blocks(r, b, eta, closure, mu_t, greens=gu):
     return g * tt, brown, g * rt, g * rt, g * rr_
 
 
+def monolayer_divergence(r, b, eta):
+    """``d_{R_2} . mu^TT_12`` (..., 2) in the plane at in-plane offsets ``r = R_1 - R_2`` (..., 3):
+    ``(1/r^2 - 2 b^2/r^4) n/(8 pi eta)`` for r >= 2b, ``n/(64 pi eta b^2)`` inside (RPY overlap form), 0 at r = 0
+    (:mod:`particles.brownian.drift`; the Brownian pair term without pair forces is ``kT [g d] * rho``)."""
+    x = np.asarray(r, float)[..., :2]
+    rr = np.sqrt((x**2).sum(-1))
+    safe = np.where(rr > 0, rr, 1.0)
+    mag = np.where(rr >= 2 * b, (1 / safe**2 - 2 * b**2 / safe**4) / (8 * np.pi * eta), 1 / (64 * np.pi * eta * b**2))
+    return np.where((rr > 0)[..., None], (mag / safe)[..., None] * x, 0.0)
+
+
+def _angular_coefficients(closure, rr, b, order: int, quad: int = 256):
+    """Fourier coefficients ``a_m(r)``, m = 0..order (order + 1, ...) of ``G(r, alpha) = g(r, cos = -cos alpha)``,
+    ``alpha`` the angle from p_1 to ``x = R_1 - R_2`` in the plane: ``G = sum_m a_m(r) cos(m alpha)``. Exact
+    between the table's r nodes (G is linear in r there), trapezoid rule in alpha on ``quad`` points."""
+    rt = np.asarray(closure.r)
+    al = 2 * np.pi * np.arange(quad) / quad
+    G = closure.g_oriented(rt[:, None], -np.cos(al)[None, :], b)  # (n_r, quad)
+    out = []
+    for m in range(order + 1):
+        am = (1.0 if m == 0 else 2.0) * (G * np.cos(m * al)).mean(axis=1)
+        out.append(np.interp(rr, rt, am, right=1.0 if m == 0 else 0.0))
+    return np.array(out)
+
+
 class MonolayerPair:
-    """Two-body velocity ``U(x, y)`` (in plane) and angular velocity ``W_z(x, y)`` of spheres in the plane
-    z = 0 with orientations ``p = (cos theta, sin theta, 0)``, from c1 on an (x, y, theta) grid.
+    """Two-body velocity ``U`` (in plane) and angular velocity ``W_z`` of spheres in the plane z = 0 with
+    orientations ``p = (cos theta, sin theta, 0)``, from c1 on an (x, y, theta) grid: fields of (x, y), or of
+    (x, y, theta) for an orientation-resolved closure.
 
     Args:
         fluid: geometry with ``radius``, ``viscosity``, ``mu_t``, ``mu_r`` (:class:`particles.Unbounded`).
-        kT: thermal energy. grid: the (x, y, theta) CartesianGrid of the density (x, y not periodic).
+        kT: thermal energy. grid: the (x, y, theta) CartesianGrid of the density (x, y both free or both periodic).
         closure: name or :class:`closures.registry.Closure`.
         slip: uniaxial slip amplitudes of the neighbours, keys of :data:`SLIP_KEYS`.
         supersample: sub-points per axis for cell-averaged kernels (resolves the cut at r = 2b).
         greens: module of pair kernels ``mu_tt, mu_rt, mu_rr, propulsion_t, propulsion_r`` of the in-plane offset
             (default :mod:`particles.greens.unbounded`): the hook for a monolayer at fixed height above a wall,
             whose kernels depend on the in-plane offset only, so that the FFT route still applies.
+        angular_order: for an orientation-resolved g(r, cos): the harmonics ``cos(m (phi - theta_1))``,
+            m <= angular_order, of g kept (each adds two sets of three inverse FFTs).
 
-    Sources per call: ``f - kT grad rho`` (2), ``tau_z`` (1) and the theta harmonics of c1 up to order 3
-    that the slip couples to; the convolution does one forward FFT per source and three inverse FFTs.
+    Sources per call: ``f`` (2), ``grad rho`` (2; Boltzmann steric) or ``rho`` (1; no pair forces, the
+    divergence form ``kT [g div_2 mu] * rho``), ``tau_z`` (1) and the theta harmonics of c1 up to order 3 that
+    the slip couples to; one forward FFT per source and three inverse FFTs per angular channel.
     """
 
     def __init__(self, fluid, *, kT: float, grid, closure="mean_field", slip=None, supersample: int = 2,
-                 greens=gu):
+                 greens=gu, angular_order: int = 3):
         self.greens = greens
         self.closure = get(closure)
         if not (np.isfinite(kT) and kT > 0):
@@ -158,6 +188,16 @@ class MonolayerPair:
         if self.periodic and (slip or self.closure.name not in ("mean_field", "ideal", "effective_speed")):
             raise ValueError("periodic monolayers support the mean-field mobility term only (forces and the "
                              "Brownian term, no slip): the quasi-2D Fourier kernel of RPY")
+        # the divergence form of the Brownian term when there are no pair forces (registry docstring)
+        self.divergence_form = self.closure.steric == "none"
+        self.orientational = bool(self.closure.orientational)
+        if self.divergence_form and greens is not gu:
+            raise ValueError("steric='none' uses the unbounded in-plane divergence of RPY; with other kernels "
+                             "(greens=...) use steric='boltzmann'")
+        if not (isinstance(angular_order, (int, np.integer)) and 0 <= angular_order <= 16):
+            raise ValueError(f"angular_order must be an int in [0, 16], got {angular_order!r}")
+        self.angular_order = int(angular_order) if self.orientational else 0
+        self.n_channels = 2 * self.angular_order + 1
         self.kT = float(kT)
         self.b, self.eta = float(fluid.radius), float(fluid.viscosity)
         self.mu_t = float(fluid.mu_t)
@@ -174,35 +214,63 @@ class MonolayerPair:
             self._phi += [np.cos(m * th), np.sin(m * th)]
         self._moment_rows = np.array(self._phi)  # rho and the harmonics the slip couples to
         self._phi = np.array(self._phi) if self.slip else np.zeros((0, nt))
+        # the angular channels of an orientation-resolved closure at theta_1: 1, cos t, sin t, ...
+        basis = [np.ones_like(th)]
+        for m in range(1, self.angular_order + 1):
+            basis += [np.cos(m * th), np.sin(m * th)]
+        self._channel_basis = np.array(basis)
+        n_brown = 1 if self.divergence_form else 2
+        self._i_tau = 2 + n_brown
+        self._i_h = self._i_tau + 1
+        self.n_sources = self._i_h + len(self._phi)
         self._build(int(supersample))
 
-    def _kernel(self, r):
-        """(..., 3 outputs [Ux, Uy, Wz], sources [sx, sy, gx, gy, tau, c_h...]) at offsets r (..., 3)."""
-        cl, b = self.closure, self.b
-        tt, brown, rt, tr, rr_ = _mobility_blocks(r, b, self.eta, cl, self.mu_t, self.greens)
+    def _unit_kernel(self, r, gval):
+        """(..., 3 outputs [Ux, Uy, Wz], sources) at offsets r (..., 3) for pair correlation values gval (...)."""
+        b = self.b
+        tt, brown, rt, tr, rr_ = _mobility_blocks(r, b, self.eta, gval, self.mu_t, self.greens)
         n_h = len(self._phi)
-        k = np.zeros(r.shape[:-1] + (3, 5 + n_h))
+        k = np.zeros(r.shape[:-1] + (3, self.n_sources))
         k[..., 0:2, 0:2] = tt[..., :2, :2]
         k[..., 2, 0:2] = rt[..., 2, :2]
-        k[..., 0:2, 2:4] = -self.kT * brown[..., :2, :2]
-        k[..., 2, 2:4] = -self.kT * rt[..., 2, :2]
-        k[..., 0:2, 4] = tr[..., :2, 2]
-        k[..., 2, 4] = rr_[..., 2, 2]
+        if self.divergence_form:  # kT [g div_2 mu^TT] * rho; div_2 mu^RT = 0
+            k[..., 0:2, 2] = self.kT * gval[..., None] * monolayer_divergence(r, b, self.eta)
+        else:
+            k[..., 0:2, 2:4] = -self.kT * brown[..., :2, :2]
+            k[..., 2, 2:4] = -self.kT * rt[..., 2, :2]
+        i = self._i_tau
+        k[..., 0:2, i] = tr[..., :2, 2]
+        k[..., 2, i] = rr_[..., 2, 2]
         if n_h:
             # harmonic coefficients a_h(r) = (1/N_h) Int dtheta_2 pi(r; p(theta_2)) phi_h(theta_2), exact by the
             # trapezoid rule on 16 points (the integrand is a trigonometric polynomial of degree <= 6)
             q = 16
             tq = 2 * np.pi * np.arange(q) / q
             phis = [np.ones(q)] + sum(([np.cos(m * tq), np.sin(m * tq)] for m in range(1, self.order + 1)), [])
-            gslip = np.ones(r.shape[:-1]) if cl.overlaps else cl.g(np.linalg.norm(r, axis=-1), b)
+            gslip = np.ones(r.shape[:-1]) if self.closure.overlaps else gval
             w_t = 2 * np.pi / q
-            for i, t in enumerate(tq):
+            for it, t in enumerate(tq):
                 u, w = _slip_velocity(r, np.array([np.cos(t), np.sin(t), 0.0]), self.slip, b, self.greens)
                 for h, ph in enumerate(phis):
                     norm = 2 * np.pi if h == 0 else np.pi
-                    k[..., 0:2, 5 + h] += w_t * ph[i] / norm * gslip[..., None] * u[..., :2]
-                    k[..., 2, 5 + h] += w_t * ph[i] / norm * gslip * w[..., 2]
+                    k[..., 0:2, self._i_h + h] += w_t * ph[it] / norm * gslip[..., None] * u[..., :2]
+                    k[..., 2, self._i_h + h] += w_t * ph[it] / norm * gslip * w[..., 2]
         return k
+
+    def _kernel(self, r):
+        """(..., 3 n_channels, sources): channel c = (m, cos | sin) carries ``a_m(r) cos(m phi)`` or
+        ``a_m(r) sin(m phi)`` (phi the angle of r) times the unit kernel; one channel ``g(r)`` if isotropic."""
+        rr = np.linalg.norm(r, axis=-1)
+        if not self.orientational:
+            return self._unit_kernel(r, self.closure.g(rr, self.b))
+        k1 = self._unit_kernel(r, np.ones(r.shape[:-1]))
+        a = _angular_coefficients(self.closure, rr, self.b, self.angular_order)
+        phi = np.arctan2(r[..., 1], r[..., 0])
+        parts = [a[0][..., None, None] * k1]
+        a[1:, rr == 0] = 0.0  # no direction at r = 0: the orientational average a_0 alone
+        for m in range(1, self.angular_order + 1):
+            parts += [(a[m] * np.cos(m * phi))[..., None, None] * k1, (a[m] * np.sin(m * phi))[..., None, None] * k1]
+        return np.concatenate(parts, axis=-2)
 
     def _build(self, sub):
         if not self.closure.hydrodynamic:
@@ -255,20 +323,26 @@ class MonolayerPair:
             out[0:2] = 0.0
         else:
             np.multiply(force, rho, out=out[0:2])
-        out[2:4] = _gradient(rho, self.spacing)
-        out[4] = 0.0 if torque_density is None else torque_density
+        if self.divergence_form:
+            out[2] = rho
+        else:
+            out[2:4] = _gradient(rho, self.spacing)
+        out[self._i_tau] = 0.0 if torque_density is None else torque_density
         if len(self._phi):
-            out[5:] = harm
+            out[self._i_h:] = harm
         return out
 
     def velocities(self, c, force=None, torque_density=None, rho=None, harmonics=None):
-        """``(U (2, nx, ny), W_z (nx, ny))`` at cell centres for c1 (nx, ny, nt) [velocity, 1/time]
-        (``rho`` or the :meth:`moments` may be passed if already computed)."""
+        """``(U, W_z)`` at cell centres for c1 (nx, ny, nt) [velocity, 1/time]: U (2, nx, ny) and W_z (nx, ny),
+        or (2, nx, ny, nt) and (nx, ny, nt) for an orientation-resolved closure (``rho`` or the :meth:`moments`
+        may be passed if already computed)."""
         if self.conv is None:
             return np.zeros((2,) + self.shape), np.zeros(self.shape)
         out = self.conv(self.sources(c, force, torque_density, rho, harmonics))
         if self.closure.pair_factor != 1.0:
             out *= self.closure.pair_factor
+        if self.orientational:  # U(R, theta_1) = sum_c basis_c(theta_1) U_c(R)
+            out = np.einsum("cknm,ct->knmt", out.reshape((self.n_channels, 3) + self.shape), self._channel_basis)
         return out[:2], out[2]
 
 
@@ -292,7 +366,9 @@ class FixedOrientationPair:
     """Two-body velocity ``U(x, y, z)`` (3, ...) of spheres with one fixed orientation ``p`` (bottom-heavy
     limit) on a 3D (x, y, z) grid, free space or a periodic box (mobility only, Fourier RPY).
 
-    Sources: ``f - kT grad rho`` (3) and rho (slip of the neighbours, ``pi^(T)(r) . V(p)``).
+    Sources: ``f`` (3), ``grad rho`` (3; Boltzmann steric only: without pair forces the Brownian term
+    ``kT [g div mu] * rho`` vanishes, RPY being divergence-free in 3D) and rho (slip of the neighbours,
+    ``pi^(T)(r) . V(p)``). An orientation-resolved g is evaluated at ``cos = p . (R_2 - R_1)/r``.
     """
 
     def __init__(self, fluid, *, kT: float, grid, orientation=(0.0, 0.0, 1.0), closure="mean_field", slip=None,
@@ -310,6 +386,10 @@ class FixedOrientationPair:
         self.slip = _check_slip(slip)
         self.shape, self.spacing = tuple(grid.shape), tuple(grid.discretization)
         self.periodic = all(grid.periodic)
+        self.divergence_form = self.closure.steric == "none"
+        if self.divergence_form and greens is not gu:
+            raise ValueError("steric='none' relies on div mu = 0 of unbounded RPY; with other kernels "
+                             "(greens=...) use steric='boltzmann'")
         if any(grid.periodic) and not self.periodic:
             raise ValueError("mixed periodic and free axes are not supported: all periodic or none")
         if self.periodic and (set(self.slip) - {"V2s", "V3t"} or not isinstance(self.closure, type(get("mean_field")))):
@@ -324,15 +404,22 @@ class FixedOrientationPair:
                                     self.shape, self.spacing)
 
     def _kernel(self, r):
-        tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, self.closure, self.mu_t, self.greens)
-        k = np.zeros(r.shape[:-1] + (3, 7))
+        rr = np.linalg.norm(r, axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.where(rr > 0, -(r @ self.p) / np.where(rr > 0, rr, 1.0), 0.0)
+        gval = self.closure.g_oriented(rr, cos, self.b)
+        if self.closure.orientational and np.any(rr == 0):  # no direction at r = 0: the average over cos
+            gval = np.where(rr == 0, self.closure.cos_average(0.0, self.b), gval)
+        tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, gval, self.mu_t, self.greens)
+        n_b = 0 if self.divergence_form else 3
+        k = np.zeros(r.shape[:-1] + (3, 3 + n_b + (1 if self.slip else 0)))
         k[..., :, 0:3] = tt
-        k[..., :, 3:6] = -self.kT * brown
+        if n_b:
+            k[..., :, 3:6] = -self.kT * brown
         if self.slip:
             u, _ = _slip_velocity(r, self.p, self.slip, self.b, self.greens)
-            gslip = np.ones(r.shape[:-1]) if self.closure.overlaps else self.closure.g(np.linalg.norm(r, axis=-1),
-                                                                                       self.b)
-            k[..., :, 6] = gslip[..., None] * u
+            gslip = np.ones(r.shape[:-1]) if self.closure.overlaps else gval
+            k[..., :, -1] = gslip[..., None] * u
         return k
 
     def _fourier(self, k):
@@ -346,15 +433,20 @@ class FixedOrientationPair:
         return out
 
     def sources(self, rho, force=None):
-        """Source fields: ``f, f - kT grad rho``-kernel inputs ``[f (3), grad rho (3), rho]`` (free space) or
-        ``[f (3), rho]`` (periodic, spectral gradient)."""
+        """Source fields: ``[f (3), grad rho (3), rho]`` (free space; grad rho only with Boltzmann steric, rho
+        only with slip) or ``[f (3), rho]`` (periodic, spectral gradient)."""
         rho = np.asarray(rho, float)
         if rho.shape != self.shape:
             raise ValueError(f"rho must have the grid shape {self.shape}, got {rho.shape}")
         f = np.zeros((3,) + rho.shape) if force is None else np.asarray(force, float) * rho
         if self.periodic:
             return np.concatenate([f, rho[None]])
-        return np.concatenate([f, np.stack(_gradient(rho, self.spacing)), rho[None]])
+        parts = [f]
+        if not self.divergence_form:
+            parts.append(np.stack(_gradient(rho, self.spacing)))
+        if self.slip:
+            parts.append(rho[None])
+        return np.concatenate(parts)
 
     def velocity(self, rho, force=None):
         """``U`` (3, nx, ny, nz) at cell centres for the number density rho (nx, ny, nz)."""

@@ -6,7 +6,8 @@ name               closure
 ideal              no two-body term (the one-body equation alone)
 mean_field         ``g = 1`` (slip kernels, which have no overlap form, are cut at ``r < 2b``)
 excluded_volume    ``g = Theta(r - 2b)``: hard spheres at low density
-tabulated          ``g(r)`` from a table (file or ensemble estimate), 1 beyond its last point
+tabulated          ``g(r)`` or orientation-resolved ``g(r, cos)`` from a table (file or ensemble
+                   estimate), 1 beyond its last point
 wca                ``g = exp(-U_WCA(r)/kT)``: soft (WCA) spheres at low density
 effective_speed    no pair flows; the local speed ``v(rho) = v0 (1 - rho/rho*)`` (Bialke, Loewen,
                    Speck, EPL 101, 20002 (2013)) for motility-induced phase separation
@@ -14,8 +15,15 @@ effective_speed    no pair flows; the local speed ``v(rho) = v0 (1 - rho/rho*)``
 
 ``mean_field``, ``excluded_volume`` and ``tabulated`` take ``n_particles=N`` for a closed system of N
 particles: ``c2`` then integrates to ``(N - 1) c1`` and the pair term carries ``(N - 1)/N``.
-The steric part follows from ``g`` by the Boltzmann identity ``F_12 g = kT grad_1 g`` (exact when
-``g = exp(-U/kT)``, i.e. at low density; :mod:`closures.pair`).
+``steric`` says what the pair forces are (:mod:`closures.pair`):
+
+* ``"boltzmann"`` (default of excluded_volume, wca, tabulated): pair forces whose Boltzmann factor is g,
+  ``F_12 g = kT grad_1 g`` (exact when ``g = exp(-U/kT)``, i.e. at low density); the steric and Brownian
+  parts then combine into ``- kT mu_T [1 - g] * grad rho``;
+* ``"none"`` (tabulated, excluded_volume): no pair forces, g only weights where the neighbours are -- the
+  particles of :mod:`particles.brownian.monolayer` and :mod:`particles.brownian.dipoles`, which overlap
+  freely with the RPY overlap forms. The Brownian part is then exactly ``kT [g div_2 mu] * rho`` (zero in
+  bulk 3D, where RPY is divergence-free), with no steric term. Orientation-resolved g needs it.
 """
 
 from __future__ import annotations
@@ -58,9 +66,18 @@ class Closure:
     hydrodynamic = True
     #: whether g = 1 inside the overlap r < 2b (then the regularised overlap forms are used there)
     overlaps = False
+    #: pair forces: "boltzmann" (their Boltzmann factor is g) or "none" (module docstring)
+    steric = "boltzmann"
+    #: whether g depends on cos = p_1 . (R_2 - R_1)/r as well (then :meth:`g_oriented`)
+    orientational = False
 
     def g(self, r, b):
         raise NotImplementedError
+
+    def g_oriented(self, r, cos, b):
+        """``g(r, cos)``, ``cos = p_1 . (R_2 - R_1)/r`` the direction to the neighbour seen from particle 1's
+        orientation (broadcast); ``g(r)`` for an isotropic closure."""
+        return self.g(r, b) * np.ones(np.broadcast_shapes(np.shape(r), np.shape(cos)))
 
     @property
     def pair_factor(self) -> float:
@@ -106,51 +123,114 @@ class MeanField(Closure):
 @dataclasses.dataclass(frozen=True)
 class ExcludedVolume(Closure):
     n_particles: int | None = None
+    steric: str = "boltzmann"
     name = "excluded_volume"
 
     def __post_init__(self):
         self._check_n()
+        _check_steric(self.steric)
 
     def g(self, r, b):
         return (np.asarray(r, float) >= 2 * b).astype(float)
+
+
+def _check_steric(steric):
+    if steric not in ("boltzmann", "none"):
+        raise ValueError(f"steric must be 'boltzmann' or 'none', got {steric!r}")
 
 
 @register
 @dataclasses.dataclass(frozen=True)
 class Tabulated(Closure):
     """``g(r)`` linearly interpolated in a table ``(r, g)`` (increasing r >= 0, g >= 0), 1 beyond the
-    last point; ``Tabulated.from_file(path)`` reads two columns (text) or datasets ``r``, ``g`` (HDF5)."""
+    last point; or, with ``cos`` (increasing, in [-1, 1]) and g of shape (n_r, n_cos), the
+    orientation-resolved ``g(r, cos)``, ``cos = p_1 . (R_2 - R_1)/r``, bilinear in (r, cos) and constant
+    beyond the first and last cos (needs ``steric="none"``). ``Tabulated.from_file(path)`` reads two columns
+    (text) or datasets ``r``, ``g`` and optionally ``cos`` (HDF5)."""
 
     r: tuple = ()
     g_values: tuple = ()
     n_particles: int | None = None
+    steric: str = "boltzmann"
+    cos: tuple | None = None
     name = "tabulated"
 
-    def __init__(self, r=None, g=None, n_particles=None):
+    def __init__(self, r=None, g=None, n_particles=None, *, steric="boltzmann", cos=None):
         object.__setattr__(self, "n_particles", n_particles)
         self._check_n()
+        _check_steric(steric)
+        object.__setattr__(self, "steric", steric)
         r = np.asarray(r if r is not None else [], float)
         g = np.asarray(g if g is not None else [], float)
-        if r.ndim != 1 or r.shape != g.shape or r.size < 2:
-            raise ValueError(f"tabulated g needs 1D arrays r and g of equal length >= 2, got {r.shape}, {g.shape}")
+        if cos is None:
+            if r.ndim != 1 or r.shape != g.shape or r.size < 2:
+                raise ValueError(f"tabulated g needs 1D arrays r and g of equal length >= 2, got {r.shape}, {g.shape}")
+        else:
+            cos = np.asarray(cos, float)
+            if cos.ndim != 1 or cos.size < 2 or np.any(np.diff(cos) <= 0) or cos[0] < -1 or cos[-1] > 1:
+                raise ValueError("cos must be increasing values in [-1, 1], at least two")
+            if r.ndim != 1 or r.size < 2 or g.shape != (r.size, cos.size):
+                raise ValueError(f"orientation-resolved g needs shape (len(r), len(cos)) = {(r.size, cos.size)}, "
+                                 f"got {g.shape}")
+            if steric != "none":
+                raise ValueError("an orientation-resolved g needs steric='none' (central pair forces have no "
+                                 "orientation-dependent Boltzmann factor)")
+            object.__setattr__(self, "cos", tuple(cos))
         if np.any(np.diff(r) <= 0) or r[0] < 0 or not np.all(np.isfinite(g)) or np.any(g < 0):
             raise ValueError("tabulated g needs increasing r >= 0 and finite g >= 0")
         object.__setattr__(self, "r", tuple(r))
-        object.__setattr__(self, "g_values", tuple(g))
+        object.__setattr__(self, "g_values", tuple(map(tuple, g)) if g.ndim == 2 else tuple(g))
+
+    @property
+    def orientational(self) -> bool:
+        return self.cos is not None
 
     @classmethod
-    def from_file(cls, path):
+    def from_file(cls, path, **params):
         path = str(path)
         if path.endswith((".h5", ".hdf5")):
             import h5py
 
             with h5py.File(path, "r") as f:
-                return cls(f["r"][()], f["g"][()])
+                cos = f["cos"][()] if "cos" in f else None
+                if cos is not None:
+                    params.setdefault("steric", "none")
+                return cls(f["r"][()], f["g"][()], cos=cos, **params)
         data = np.loadtxt(path)
-        return cls(data[:, 0], data[:, 1])
+        return cls(data[:, 0], data[:, 1], **params)
 
     def g(self, r, b):
+        if self.cos is not None:
+            raise ValueError("this g is orientation-resolved: use g_oriented(r, cos, b)")
         return np.interp(np.asarray(r, float), self.r, self.g_values, right=1.0)
+
+    def cos_average(self, r, b):
+        """``(1/2) Int_{-1}^{1} g(r, cos) dcos`` (exact for the table: piecewise linear in cos, constant beyond
+        its first and last cos); ``g(r)`` for an isotropic table."""
+        if self.cos is None:
+            return self.g(r, b)
+        ct = np.asarray(self.cos)
+        rows = self.g_oriented(np.asarray(r, float)[..., None], ct, b)  # (..., n_cos)
+        inner = (0.5 * (rows[..., 1:] + rows[..., :-1]) * np.diff(ct)).sum(-1)
+        return 0.5 * (inner + rows[..., 0] * (ct[0] + 1) + rows[..., -1] * (1 - ct[-1]))
+
+    def g_oriented(self, r, cos, b):
+        if self.cos is None:
+            return super().g_oriented(r, cos, b)
+        r, cos = np.broadcast_arrays(np.asarray(r, float), np.asarray(cos, float))
+        table = np.asarray(self.g_values)  # (n_r, n_cos)
+        rt, ct = np.asarray(self.r), np.asarray(self.cos)
+        # bilinear: interpolate every cos column in r (1 beyond the last r), then in cos
+        ic = np.clip(np.searchsorted(ct, cos) - 1, 0, len(ct) - 2)
+        w = np.clip((cos - ct[ic]) / (ct[ic + 1] - ct[ic]), 0.0, 1.0)
+        lo = np.empty(r.shape)
+        hi = np.empty(r.shape)
+        for j in range(len(ct) - 1):
+            sel = ic == j
+            if sel.any():
+                lo[sel] = np.interp(r[sel], rt, table[:, j], right=1.0)
+                hi[sel] = np.interp(r[sel], rt, table[:, j + 1], right=1.0)
+        return (1 - w) * lo + w * hi
 
 
 @register

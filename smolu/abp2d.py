@@ -30,6 +30,7 @@ import pde
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numba import prange
+from numba.extending import overload
 
 from particles._jit import jit
 
@@ -100,14 +101,38 @@ def _flux(u, cl, cr, d, h, central):
     return a - d * (cr - cl) / h
 
 
+def _cell_part(b, i, j):
+    """The theta-independent part of a pair field at (i, j): ``b[i, j]`` (2D), 0 for a theta-resolved (3D) one."""
+
+
+def _theta_part(b, i, j, k):
+    """The theta-resolved part of a pair field: 0 for a 2D one, ``b[i, j, k]`` for a 3D one."""
+
+
+@overload(_cell_part, inline="always")
+def _cell_part_impl(b, i, j):
+    if b.ndim == 2:
+        return lambda b, i, j: b[i, j]
+    return lambda b, i, j: 0.0
+
+
+@overload(_theta_part, inline="always")
+def _theta_part_impl(b, i, j, k):
+    if b.ndim == 2:
+        return lambda b, i, j, k: 0.0
+    return lambda b, i, j, k: b[i, j, k]
+
+
 @jit(parallel=True)  # default flags: the same bits compiled fresh or cached (resume == uninterrupted)
 def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out):
     """Net face fluxes per cell, each y and theta face flux evaluated once (carried along j and k).
 
-    Face velocities: x faces ``sx[i, j] ex[k] + ax[i] + bx[i, j]`` (``ax`` = mu_T F_x at the face,
-    ``ex`` = v0 cos theta_k, ``sx`` a speed factor and ``bx`` a pair velocity, both (nx+1, ny)), y faces
-    ``sy[i, j] ey[k] + ay[j] + by[i, j]`` ((nx, ny+1)), theta faces ``ut[j, k] + bw[i, j]``.
-    Walls: factor 0 on the boundary faces; periodic: wrap."""
+    Face velocities: x faces ``sx[i, j] ex[k] + ax[i] + bx`` (``ax`` = mu_T F_x at the face,
+    ``ex`` = v0 cos theta_k, ``sx`` a speed factor (nx+1, ny) and ``bx`` a pair velocity, ``bx[i, j]``
+    (nx+1, ny) or, for orientation-resolved closures, ``bx[i, j, k]`` (nx+1, ny, nt)), y faces
+    ``sy[i, j] ey[k] + ay[j] + by`` ((nx, ny+1), by likewise), theta faces ``ut[j, k] + bw`` (``bw[i, j]`` or
+    ``bw[i, j, k]`` at the low theta face of cell k). The two layouts compile to two specialisations (the 2D one
+    keeps the pair fields out of the inner loop). Walls: factor 0 on the boundary faces; periodic: wrap."""
     nx, ny, nt = c.shape
     for i in prange(nx):
         il = i - 1 if i > 0 else nx - 1
@@ -118,22 +143,23 @@ def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht,
         j0 = ny - 1
         v0 = 1.0 if py else 0.0
         for k in range(nt):
-            ylow[k] = v0 * _flux(sy[i, 0] * ey[k] + ay[0] + by[i, 0], c[i, j0, k], c[i, 0, k], dt_, hy, central)
+            u = sy[i, 0] * ey[k] + ay[0] + _cell_part(by, i, 0) + _theta_part(by, i, 0, k)
+            ylow[k] = v0 * _flux(u, c[i, j0, k], c[i, 0, k], dt_, hy, central)
         for j in range(ny):
             jr = j + 1 if j < ny - 1 else 0
             vr = 1.0 if (j < ny - 1 or py) else 0.0
             sxl, sxr = sx[i, j], sx[i + 1, j]
-            uxl, uxr = ax[i] + bx[i, j], ax[i + 1] + bx[i + 1, j]
-            syr, uyr = sy[i, j + 1], ay[j + 1] + by[i, j + 1]
-            w = bw[i, j]
-            tlow = _flux(ut[j, 0] + w, c[i, j, nt - 1], c[i, j, 0], dr_, ht, central)
+            uxl, uxr = ax[i] + _cell_part(bx, i, j), ax[i + 1] + _cell_part(bx, i + 1, j)
+            syr, uyr = sy[i, j + 1], ay[j + 1] + _cell_part(by, i, j + 1)
+            w = _cell_part(bw, i, j)
+            tlow = _flux(ut[j, 0] + w + _theta_part(bw, i, j, 0), c[i, j, nt - 1], c[i, j, 0], dr_, ht, central)
             for k in range(nt):
                 kr = k + 1 if k < nt - 1 else 0
                 ci = c[i, j, k]
-                fxr = wr * _flux(sxr * ex[k] + uxr, ci, c[ir, j, k], dt_, hx, central)
-                fxl = wl * _flux(sxl * ex[k] + uxl, c[il, j, k], ci, dt_, hx, central)
-                fyr = vr * _flux(syr * ey[k] + uyr, ci, c[i, jr, k], dt_, hy, central)
-                ftr = _flux(ut[j, k + 1] + w, ci, c[i, j, kr], dr_, ht, central)
+                fxr = wr * _flux(sxr * ex[k] + uxr + _theta_part(bx, i + 1, j, k), ci, c[ir, j, k], dt_, hx, central)
+                fxl = wl * _flux(sxl * ex[k] + uxl + _theta_part(bx, i, j, k), c[il, j, k], ci, dt_, hx, central)
+                fyr = vr * _flux(syr * ey[k] + uyr + _theta_part(by, i, j + 1, k), ci, c[i, jr, k], dt_, hy, central)
+                ftr = _flux(ut[j, k + 1] + w + _theta_part(bw, i, j, kr), ci, c[i, j, kr], dr_, ht, central)
                 out[i, j, k] = -(fxr - fxl) / hx - (fyr - ylow[k]) / hy - (ftr - tlow) / ht
                 ylow[k] = fyr
                 tlow = ftr
@@ -148,6 +174,10 @@ class ABP2D(LinearFV, pde.PDEBase):
         trap_stiffness: k >= 0 of the harmonic trap about ``trap_centre``; force: constant (F_x, F_y);
         torque: constant torque about z.
         scheme: ``"upwind"`` or ``"central"`` (see module docstring).
+        closure: the two-body term (:mod:`closures.registry` name or instance; None = one-body equation);
+        slip: the neighbours' slip amplitudes (:data:`closures.pair.SLIP_KEYS`); supersample: sub-points per
+        axis of the cell-averaged kernels; angular_order: harmonics of an orientation-resolved g kept
+        (:class:`closures.pair.MonolayerPair`).
     """
 
     check_implementation = False  # compared explicitly in the tests
@@ -155,7 +185,7 @@ class ABP2D(LinearFV, pde.PDEBase):
     def __init__(self, fluid, *, kT: float, v0: float = 0.0, omega: float = 0.0, trap_stiffness: float = 0.0,
                  trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, scheme: str = "upwind",
                  wall_stiffness: float = 0.0, walls=None, wall_torque: float = 0.0, closure=None, slip=None,
-                 supersample: int = 2):
+                 supersample: int = 2, angular_order: int = 3):
         super().__init__()
         from closures import registry
 
@@ -168,6 +198,7 @@ class ABP2D(LinearFV, pde.PDEBase):
                              "(closure='mean_field', 'excluded_volume' or 'tabulated')")
         self.slip = dict(slip or {})
         self.supersample = int(supersample)
+        self.angular_order = angular_order
         self.fluid = fluid
         if wall_torque and not wall_stiffness:
             raise ValueError("wall_torque acts inside soft walls: give wall_stiffness > 0 and walls=(y_low, y_high)")
@@ -212,7 +243,7 @@ class ABP2D(LinearFV, pde.PDEBase):
                 from closures.pair import MonolayerPair
 
                 self._pair = MonolayerPair(self.fluid, kT=self.kT, grid=grid, closure=self.closure, slip=self.slip,
-                                           supersample=self.supersample)
+                                           supersample=self.supersample, angular_order=self.angular_order)
         return self._cache[key]
 
     @property
@@ -234,8 +265,10 @@ class ABP2D(LinearFV, pde.PDEBase):
         return self.torque - self.wall_torque * inside[:, None] * (np.sin(tc) * np.cos(tc))[None, :]
 
     def pair_fields(self, c, grid):
-        """Face fields of the two-body term for the density ``c`` (nx, ny, nt): speed factors ``sx, sy``,
-        pair velocities ``bx`` (nx+1, ny), ``by`` (nx, ny+1) and angular velocity ``bw`` (nx, ny)."""
+        """Face fields of the two-body term for the density ``c`` (nx, ny, nt): speed factors ``sx`` (nx+1, ny),
+        ``sy`` (nx, ny+1), pair velocities ``bx`` (nx+1, ny), ``by`` (nx, ny+1) and angular velocity ``bw``
+        (nx, ny); for an orientation-resolved closure ``bx`` (nx+1, ny, nt), ``by`` (nx, ny+1, nt) and ``bw``
+        (nx, ny, nt) at the low theta faces."""
         nx, ny, nt = grid.shape
         (px, py) = grid.periodic[:2]
         if self.closure is None:
@@ -256,7 +289,10 @@ class ABP2D(LinearFV, pde.PDEBase):
         sx, sy, force, torque = self._cache[key]
         tau = (c * torque[None]).sum(axis=2) * ht if self.wall_torque else self.torque * rho
         u, w = self._pair.velocities(c, force, tau, rho=rho, harmonics=harm)
-        return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), w
+        if w.ndim == 2:  # independent of theta
+            return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), w
+        # orientation-resolved: theta faces average the two cells (periodic in theta)
+        return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), 0.5 * (w + np.roll(w, 1, axis=2))
 
     def _check_resolution(self, grid):
         """Warn when the grid cannot resolve the smallest length of the density, the larger of the
@@ -292,9 +328,13 @@ class ABP2D(LinearFV, pde.PDEBase):
         if c is None:
             raise ValueError("this equation has a two-body term (closure): pass the density c")
         sx, sy, bx, by, bw = self.pair_fields(np.asarray(c, float), grid)
-        ux = sx[:, :, None] * ex[None, None, :] + ax[:, None, None] + bx[:, :, None]
-        uy = sy[:, :, None] * ey[None, None, :] + ay[None, :, None] + by[:, :, None]
-        return ux, uy, ut + bw[:, :, None]
+        if bw.ndim == 2:  # independent of theta
+            bx, by, bw = bx[:, :, None], by[:, :, None], bw[:, :, None]
+        else:  # theta faces 0..nt (the last is face 0)
+            bw = np.concatenate([bw, bw[:, :, :1]], axis=2)
+        ux = sx[:, :, None] * ex[None, None, :] + ax[:, None, None] + bx
+        uy = sy[:, :, None] * ey[None, None, :] + ay[None, :, None] + by
+        return ux, uy, ut + bw
 
     def stable_dt(self, grid, c=None) -> float:
         """Largest explicit-Euler step that keeps the upwind scheme positive: ``dt sum_a (|u_a|/h_a + 2 D_a/h_a^2) <= 1``

@@ -241,3 +241,135 @@ def test_wca_closure_limits():
     scale = np.abs(vel["ev"]).max()
     assert np.abs(vel["w_hard"] - vel["ev"]).max() < 0.05 * scale
     assert np.abs(vel["mf"] - vel["ev"]).max() > 0.2 * scale  # the limits are really different
+
+
+def _oriented_reference(pair, closure, c, force, grid):
+    """Direct sum of the orientation-resolved pair velocity: U(R_i, theta_k) = sum_j K(R_i - R_j)
+    g(|x|, -p(theta_k) . x/|x|) s_j dA with the full g (no angular truncation)."""
+    src = pair.sources(c, force)
+    h = grid.discretization[:2]
+    pts = np.stack(np.meshgrid(*[hh * np.arange(n) for n, hh in zip(grid.shape[:2], h)], indexing="ij"), -1)
+    pts = pts.reshape(-1, 2)
+    flat = src.reshape(src.shape[0], -1)
+    th = grid.axes_coords[2]
+    out = np.zeros((3, len(pts), len(th)))
+    for i, x in enumerate(pts):
+        d = np.zeros((len(pts), 3))
+        d[:, :2] = x[None, :] - pts
+        k1 = pair._unit_kernel(d, np.ones(len(pts)))
+        rr = np.linalg.norm(d, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            xh = np.where(rr[:, None] > 0, d[:, :2] / np.where(rr > 0, rr, 1)[:, None], 0.0)
+        al = 2 * np.pi * np.arange(4096) / 4096
+        g0 = closure.g_oriented(0.0 * al, np.cos(al), B).mean()  # r = 0: the average over directions
+        for k, t in enumerate(th):
+            g = closure.g_oriented(rr, -(xh @ np.array([np.cos(t), np.sin(t)])), B)
+            g = np.where(rr > 0, g, g0)
+            out[:, i, k] = np.einsum("jab,bj->a", g[:, None, None] * k1, flat) * np.prod(h)
+    return out.reshape((3,) + grid.shape)
+
+
+def test_orientation_resolved_g_equals_the_direct_sum():
+    """g(r, cos) linear in cos (two cos nodes): its angular harmonics stop at m = 1, so angular_order = 1 is exact
+    and the FFT route equals the direct sum with the full g(r, -p_1 . x^) at every theta_1 to 1e-10; a
+    g with five cos nodes needs more harmonics: the truncation error falls with angular_order."""
+    from closures.registry import Tabulated
+
+    grid = make_grid((-4.5, 4.5), (-4.5, 4.5), (9, 9, 8))
+    x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
+    c = np.exp(-(x**2 + y**2) / 5) * (1 + 0.5 * np.cos(th - 0.4))
+    force = np.stack([-0.5 * x[..., 0], -0.5 * y[..., 0]])
+    r = np.linspace(0, 5, 11)
+    lin = Tabulated(r, np.stack([1 - 0.7 * np.exp(-r / 2), 1 + 0.5 * np.exp(-r / 2)], 1), steric="none",
+                    cos=[-1.0, 1.0])
+    pair = MonolayerPair(FLUID, kT=0.7, grid=grid, closure=lin, slip={"V2s": 0.6, "V3t": -0.4}, supersample=1,
+                         angular_order=1)
+    u, w = pair.velocities(c, force)
+    got = np.concatenate([u, w[None]])
+    want = _oriented_reference(pair, lin, c, force, grid)
+    assert np.abs(got - want).max() < 1e-10 * np.abs(want).max()
+    assert np.abs(want[..., 0] - want[..., 4]).max() > 0.1 * np.abs(want).max()  # really depends on theta_1
+    # five cos nodes: kinks in cos, harmonics of every order
+    cos = np.linspace(-1, 1, 5)
+    kinked = Tabulated(r, 1 + 0.8 * np.exp(-r[:, None] / 2) * np.abs(cos[None, :]) ** 1.5, steric="none", cos=cos)
+    want = _oriented_reference(pair, kinked, c, force, grid)
+    errs = []
+    for order in (1, 2, 4, 8):
+        p = MonolayerPair(FLUID, kT=0.7, grid=grid, closure=kinked, slip={"V2s": 0.6, "V3t": -0.4}, supersample=1,
+                          angular_order=order)
+        u, w = p.velocities(c, force)
+        errs.append(np.abs(np.concatenate([u, w[None]]) - want).max() / np.abs(want).max())
+    assert errs[0] > 5 * errs[2] and errs[3] < errs[2] and errs[3] < 2e-3
+
+
+def test_isotropic_table_through_the_oriented_route():
+    """A g(r, cos) that does not depend on cos gives the isotropic tabulated closure (steric='none') to 1e-12, at
+    every theta_1."""
+    from closures.registry import Tabulated
+
+    grid = make_grid((-4, 4), (-4, 4), (8, 8, 8))
+    x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
+    c = np.exp(-(x**2 + y**2) / 5) * (1 + 0.5 * np.cos(th))
+    r = np.linspace(0, 5, 11)
+    gr = 1 - 0.6 * np.exp(-r)
+    iso = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=Tabulated(r, gr, steric="none"), slip={"V3s": 0.5})
+    ori = MonolayerPair(FLUID, kT=1.0, grid=grid, slip={"V3s": 0.5}, angular_order=2,
+                        closure=Tabulated(r, np.repeat(gr[:, None], 3, 1), steric="none", cos=[-1, 0, 1]))
+    u0, w0 = iso.velocities(c)
+    u1, w1 = ori.velocities(c)
+    assert u1.shape == (2, 8, 8, 8) and w1.shape == (8, 8, 8)
+    assert np.abs(u1 - u0[..., None]).max() < 1e-12 * np.abs(u0).max()
+    assert np.abs(w1 - w0[..., None]).max() < 1e-12 * np.abs(w0).max()
+
+
+def test_divergence_form_of_the_brownian_term():
+    """Without pair forces (steric='none') the Brownian part is kT [g div_2 mu] * rho; for g = 1 it equals the
+    gradient form -kT [mu] * grad rho of the mean field by parts: the difference (only the discretisations of
+    the two forms differ) falls with h (measured 5.8 %, 1.5 %, 0.38 % at h = 1, 0.5, 0.25 b: 3.9x per halving), while the Brownian
+    term itself stays O(1)."""
+    from closures.registry import Tabulated
+
+    errs = []
+    for n in (12, 24, 48):
+        grid = make_grid((-6, 6), (-6, 6), (n, n, 4))
+        x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+        c = np.repeat((np.exp(-(x**2 + y**2) / 4))[:, :, None], 4, axis=2)
+        mf = MonolayerPair(FLUID, kT=1.0, grid=grid, closure="mean_field").velocities(c)[0]
+        one = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=Tabulated([0, 1], [1, 1], steric="none")).velocities(c)[0]
+        errs.append(np.abs(one - mf).max() / np.abs(mf).max())
+    assert errs[0] / errs[1] > 3 and errs[1] / errs[2] > 3 and errs[2] < 5e-3, errs
+
+
+def test_oriented_g_for_fixed_orientation():
+    """3D, fixed p: g(r, cos) enters as g(|x|, -p . x^) in the kernel; the FFT route equals the direct sum."""
+    from closures.convolution import direct_sum
+    from closures.registry import Tabulated
+
+    grid = pde.CartesianGrid([(-3, 3)] * 3, [6] * 3)
+    X = np.meshgrid(*grid.axes_coords, indexing="ij")
+    rho = np.exp(-sum(x**2 for x in X) / 3)
+    p = np.array([0.2, -0.3, 0.93])
+    p /= np.linalg.norm(p)
+    r = np.linspace(0, 5, 11)
+    cos = np.linspace(-1, 1, 5)
+    cl = Tabulated(r, 1 + 0.7 * np.exp(-r[:, None] / 2) * cos[None, :] ** 2, steric="none", cos=cos)
+    pair = FixedOrientationPair(FLUID, kT=1.0, grid=grid, orientation=p, closure=cl, slip={"V2s": 0.5},
+                                supersample=1)
+    force = np.stack([-x for x in X])
+    u = pair.velocity(rho, force)
+    unit = FixedOrientationPair(FLUID, kT=1.0, grid=grid, orientation=p, slip={"V2s": 0.5}, supersample=1,
+                                closure=Tabulated([0, 1], [1, 1], steric="none"))
+
+    def kernel(x):  # the unit kernel times g at cos = p . (R_2 - R_1)/r = -p . x/|x|
+        rr = np.linalg.norm(x, axis=-1)
+        cs = -(x @ p) / np.where(rr > 0, rr, 1.0)
+        # r = 0: the average over cos of the table, piecewise linear in cos, so the trapezoid rule on its nodes
+        g0 = np.trapezoid(cl.g_oriented(0.0 * cos, cos, B), cos) / 2
+        g = np.where(rr > 0, cl.g_oriented(rr, cs, B), g0)
+        return g[..., None, None] * unit._kernel(x)
+
+    want = direct_sum(kernel, pair.sources(rho, force), grid.discretization)
+    assert np.abs(u - want).max() < 1e-10 * np.abs(want).max()
+    iso = FixedOrientationPair(FLUID, kT=1.0, grid=grid, orientation=p, supersample=1, slip={"V2s": 0.5},
+                               closure=Tabulated(r, 1 + 0.7 * np.exp(-r / 2) / 3, steric="none")).velocity(rho, force)
+    assert np.abs(u - iso).max() > 1e-2 * np.abs(iso).max()  # the orientation dependence matters

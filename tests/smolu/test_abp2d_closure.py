@@ -21,13 +21,20 @@ def _state(grid, mass=20.0, seed=0):
 @pytest.mark.parametrize("closure, kw", [("mean_field", {"slip": {"V2s": -1.0, "V3t": 0.5}, "torque": 0.3}),
                                          ("excluded_volume", {"slip": {"V3s": 0.4}, "wall_stiffness": 2.0,
                                                               "walls": (-4.0, 4.0), "wall_torque": 1.0}),
-                                         ("effective_speed", {})])
+                                         ("effective_speed", {}),
+                                         ("oriented", {"slip": {"V2s": 0.8}, "torque": 0.2})])
 def test_compiled_rhs_equals_sparse_reference(closure, kw):
+    """Both layouts of the pair fields: (x, y) and, for an orientation-resolved g(r, cos), (x, y, theta)."""
     from closures import registry
 
     grid = make_grid((-6, 6), (-6, 6), (16, 14, 12))
     state = _state(grid)
-    cl = registry.get(closure, **({"rho_star": 1.5} if closure == "effective_speed" else {}))
+    if closure == "oriented":
+        r = np.linspace(0, 6, 13)
+        cos = np.linspace(-1, 1, 5)
+        cl = registry.Tabulated(r, 1 + 0.6 * np.exp(-r[:, None] / 2) * cos[None, :], steric="none", cos=cos)
+    else:
+        cl = registry.get(closure, **({"rho_star": 1.5} if closure == "effective_speed" else {}))
     eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.5, closure=cl, **kw)
     fast = eq.make_evolution_rate(state, None)(state.data, 0.0)
     ref = eq.evolution_rate(state).data
