@@ -143,30 +143,35 @@ def pair_correlation(positions, r_edges, box: float | None = None, orientations=
     m, n = pos.shape[:2]
     r_edges = np.asarray(r_edges, float)
 
-    def counts(p):
+    ori_all = None if orientations is None or cos_edges is None else np.asarray(orientations, float)
+
+    def counts(p, ori):
         d = p[:, :, None, :] - p[:, None, :, :]
         if box is not None:
             d -= box * np.round(d / box)
         r = np.linalg.norm(d, axis=-1)
         iu = ~np.eye(n, dtype=bool)
         rr = r[:, iu]
-        if orientations is None or cos_edges is None:
+        if ori is None:
             return np.histogram(rr, r_edges)[0].astype(float)
-        ori = np.asarray(orientations, float)
         with np.errstate(invalid="ignore", divide="ignore"):
             c = np.einsum("mia,mija->mij", ori, -d) / r
         return np.histogram2d(rr.ravel(), c[:, iu].ravel(), [r_edges, cos_edges])[0]
 
-    h = counts(pos)
+    h = counts(pos, ori_all)
     if box is not None:
         shell = (4 / 3 * np.pi if dim == 3 else np.pi) * np.diff(r_edges ** dim)
         ideal = m * n * (n - 1) / box**dim * shell
-        if h.ndim == 2:
-            ideal = ideal[:, None] * np.diff(cos_edges)[None, :] / 2.0
+        if h.ndim == 2:  # the fraction of uniform directions with cos in each bin
+            ce = np.clip(np.asarray(cos_edges, float), -1.0, 1.0)
+            frac = np.diff(ce) / 2.0 if dim == 3 else -np.diff(np.arccos(ce)) / np.pi
+            ideal = ideal[:, None] * frac[None, :]
         return h / ideal
     rng = np.random.default_rng(0)
-    shuffled = pos.reshape(m * n, 3)[rng.permutation(m * n)].reshape(m, n, 3)
-    ref = counts(shuffled)
+    perm = rng.permutation(m * n)  # each particle keeps its orientation: the reference is c1(R1, p1) c1(R2)
+    shuffled = pos.reshape(m * n, 3)[perm].reshape(m, n, 3)
+    ori_sh = None if ori_all is None else ori_all.reshape(m * n, 3)[perm].reshape(m, n, 3)
+    ref = counts(shuffled, ori_sh)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(ref > 0, h / ref, np.nan)
 

@@ -69,6 +69,30 @@ def test_moments_msd_and_pair_correlation_of_ideal_gas(rng):
     assert np.all(np.abs(msd - 3 * np.arange(21)) <= 5 * se + 1e-12)
 
 
+def test_orientation_resolved_pair_correlation_of_independent_particles(rng):
+    """g(r, cos) = 1 for independent particles (a) in a periodic square, whose uniform directions make cos
+    arcsine-distributed in 2D (the shell fraction is -d arccos/pi, not d cos/2), and (b) in a trap where each
+    particle points away from the centre: the shuffled reference must move a particle's orientation with it
+    (the old reference did not: g(r, cos) came out 0.27 ... 1.9)."""
+    m, n, box = 400, 30, 12.0
+    pos = np.zeros((m, n, 3))
+    pos[..., :2] = rng.uniform(0, box, size=(m, n, 2))
+    th = rng.uniform(0, 2 * np.pi, size=(m, n))
+    ori = np.stack([np.cos(th), np.sin(th), 0 * th], -1)
+    edges = np.linspace(0.5, 3.5, 4)
+    cos_edges = np.linspace(-1, 1, 5)
+    g2 = est.pair_correlation(pos, edges, box=box, orientations=ori, cos_edges=cos_edges, dim=2)
+    counts = m * n * (n - 1) / box**2 * np.pi * np.diff(edges**2)[:, None] / 4
+    assert np.all(np.abs(g2 - 1) < 5 / np.sqrt(counts * 0.6)), g2
+    # (b) a trap, orientations along the position (outward) plus noise
+    pos = np.zeros((4000, 3, 3))
+    pos[..., :2] = rng.normal(size=(4000, 3, 2)) * 2.0
+    phi = np.arctan2(pos[..., 1], pos[..., 0]) + rng.normal(size=(4000, 3)) * 0.5
+    ori = np.stack([np.cos(phi), np.sin(phi), 0 * phi], -1)
+    g2 = est.pair_correlation(pos, np.linspace(0, 4, 3), orientations=ori, cos_edges=cos_edges, dim=2)
+    assert np.all(np.abs(g2 - 1) < 0.1), g2
+
+
 def test_hdf5_round_trip(tmp_path):
     est.save(tmp_path / "r.h5", "moments", params={"k": 1.5}, x2=np.arange(3.0))
     arrays, params = est.load(tmp_path / "r.h5", "moments")
