@@ -264,9 +264,16 @@ class MonolayerPair:
         if not self.orientational:
             return self._unit_kernel(r, self.closure.g(rr, self.b))
         k1 = self._unit_kernel(r, np.ones(r.shape[:-1]))
+        const = 0.0
+        if not self.divergence_form:
+            # Brownian part -kT [g mu + mu_T (1 - g) I] = -kT mu_T I + g (-kT (mu - mu_T I)): linear in g plus a
+            # constant that belongs to the isotropic channel only
+            const = np.zeros_like(k1)
+            const[..., 0:2, 2:4] = -self.kT * self.mu_t * np.eye(2)
+            k1[..., 0:2, 2:4] += self.kT * self.mu_t * np.eye(2)
         a = _angular_coefficients(self.closure, rr, self.b, self.angular_order)
         phi = np.arctan2(r[..., 1], r[..., 0])
-        parts = [a[0][..., None, None] * k1]
+        parts = [a[0][..., None, None] * k1 + const]
         a[1:, rr == 0] = 0.0  # no direction at r = 0: the orientational average a_0 alone
         for m in range(1, self.angular_order + 1):
             parts += [(a[m] * np.cos(m * phi))[..., None, None] * k1, (a[m] * np.sin(m * phi))[..., None, None] * k1]

@@ -23,7 +23,7 @@ particles: ``c2`` then integrates to ``(N - 1) c1`` and the pair term carries ``
 * ``"none"`` (tabulated, excluded_volume): no pair forces, g only weights where the neighbours are -- the
   particles of :mod:`particles.brownian.monolayer` and :mod:`particles.brownian.dipoles`, which overlap
   freely with the RPY overlap forms. The Brownian part is then exactly ``kT [g div_2 mu] * rho`` (zero in
-  bulk 3D, where RPY is divergence-free), with no steric term. Orientation-resolved g needs it.
+  bulk 3D, where RPY is divergence-free), with no steric term.
 """
 
 from __future__ import annotations
@@ -145,7 +145,8 @@ class Tabulated(Closure):
     """``g(r)`` linearly interpolated in a table ``(r, g)`` (increasing r >= 0, g >= 0), 1 beyond the
     last point; or, with ``cos`` (increasing, in [-1, 1]) and g of shape (n_r, n_cos), the
     orientation-resolved ``g(r, cos)``, ``cos = p_1 . (R_2 - R_1)/r``, bilinear in (r, cos) and constant
-    beyond the first and last cos (needs ``steric="none"``). ``Tabulated.from_file(path)`` reads two columns
+    beyond the first and last cos (with ``steric="boltzmann"`` the term ``kT mu_T grad g`` is then the potential
+    of mean force of an orientation-dependent g: a closure model, not a central pair force). ``Tabulated.from_file(path)`` reads two columns
     (text) or datasets ``r``, ``g`` and optionally ``cos`` (HDF5)."""
 
     r: tuple = ()
@@ -172,9 +173,6 @@ class Tabulated(Closure):
             if r.ndim != 1 or r.size < 2 or g.shape != (r.size, cos.size):
                 raise ValueError(f"orientation-resolved g needs shape (len(r), len(cos)) = {(r.size, cos.size)}, "
                                  f"got {g.shape}")
-            if steric != "none":
-                raise ValueError("an orientation-resolved g needs steric='none' (central pair forces have no "
-                                 "orientation-dependent Boltzmann factor)")
             object.__setattr__(self, "cos", tuple(cos))
         if np.any(np.diff(r) <= 0) or r[0] < 0 or not np.all(np.isfinite(g)) or np.any(g < 0):
             raise ValueError("tabulated g needs increasing r >= 0 and finite g >= 0")
@@ -193,8 +191,6 @@ class Tabulated(Closure):
 
             with h5py.File(path, "r") as f:
                 cos = f["cos"][()] if "cos" in f else None
-                if cos is not None:
-                    params.setdefault("steric", "none")
                 return cls(f["r"][()], f["g"][()], cos=cos, **params)
         data = np.loadtxt(path)
         return cls(data[:, 0], data[:, 1], **params)

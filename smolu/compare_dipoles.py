@@ -1,7 +1,10 @@
 """Particle vs continuum with hydrodynamics for the paper's confined dipoles (section `sec:Active-pressure`).
 
-Continuum: the mean-field steady state of :class:`smolu.dipoles3d.ConfinedDipoles3D` (N particles, fixed
-orientation p = z, 2s slip ``V2s``, smooth spherical confinement). Particles: M realizations of N spheres with
+Continuum: the steady states of :class:`smolu.dipoles3d.ConfinedDipoles3D` (N particles, fixed orientation
+p = z, 2s slip ``V2s``, smooth spherical confinement) with the mean-field closure and, after the particles have
+run, with their own pair correlation: ``tabulated`` g(r) and ``tabulated_oriented`` g(r, cos), cos = p . r^,
+in the Boltzmann (potential of mean force) form, and ``tabulated_oriented_none`` without pair forces
+(``steric="none"``, exact for these particles, which overlap freely: the Brownian term then vanishes in 3D). Particles: M realizations of N spheres with
 full RPY hydrodynamics and the 2s pair flows (:mod:`particles.brownian.dipoles`, the same regularisation:
 slip kernels cut at r < 2b). Compared: the anisotropy ``<z^2>/<x^2>`` (``<x^2>`` the mean of the x and y second
 moments) with its standard error over realizations (delta method), and the active (2s) fluid pressure on a
@@ -29,19 +32,24 @@ class DipoleComparison:
     pressure_particles_se: np.ndarray
     pressure_continuum: np.ndarray
     pressure_radius: float
+    #: <z^2>/<x^2> of the continuum with the particles' g, per closure (``tabulated=True``)
+    anisotropy_closures: dict = dataclasses.field(default_factory=dict)
 
     def lines(self) -> list[str]:
         d = lambda p: p[0] - p[len(p) // 2]  # noqa: E731  pole minus equator
+        tab = "".join(f", {k} {v:.4f}" for k, v in self.anisotropy_closures.items())
         return [f"V2s = {self.v2s:+g}: <z^2>/<x^2> particles {self.anisotropy_particles:.4f} +- "
-                f"{self.anisotropy_particles_se:.4f}, mean-field continuum {self.anisotropy_continuum:.4f}",
+                f"{self.anisotropy_particles_se:.4f}, continuum: mean field {self.anisotropy_continuum:.4f}{tab}",
                 f"  active pressure on |r| = {self.pressure_radius:g}, pole - equator: particles "
                 f"{d(self.pressure_particles):.4g}, continuum {d(self.pressure_continuum):.4g}"]
 
 
 def compare_confined_dipoles(fluid, *, kT: float, confinement, n_particles: int, V2s: float, grid, realizations: int,
                              steps: int, dt: float, sample_every: int = 100, samples: int = 20, seed=0,
-                             pressure_radius: float | None = None, theta=None, pressure_samples: int = 200):
-    """Run both descriptions (module docstring); particles start from a Gaussian of width R/2."""
+                             pressure_radius: float | None = None, theta=None, pressure_samples: int = 200,
+                             tabulated: bool = True):
+    """Run both descriptions (module docstring); particles start from a Gaussian of width R/2. ``tabulated``:
+    also the continuum with the particles' g(r) and g(r, cos) (two more steady states)."""
     from particles import SlipModes
     from particles.brownian.dipoles import make_fixed_orientation_integrator
 
@@ -53,7 +61,11 @@ def compare_confined_dipoles(fluid, *, kT: float, confinement, n_particles: int,
     big_r = float(confinement.R)
     a = 2 * big_r if pressure_radius is None else float(pressure_radius)
     theta = np.linspace(0, np.pi, 19) if theta is None else np.asarray(theta, float)
-    eq = ConfinedDipoles3D(fluid, kT=kT, confinement=confinement, slip={"V2s": V2s} if V2s else None)
+    from closures import registry
+
+    # a closed system of N: c2 = (1 - 1/N) c1 c1 g (the particles' g is normalised the same way)
+    eq = ConfinedDipoles3D(fluid, kT=kT, confinement=confinement, slip={"V2s": V2s} if V2s else None,
+                           closure=registry.get("mean_field", n_particles=n))
     st = eq.steady_state(grid, mass=n)
     cont = ConfinedDipoles3D.moments(st)["anisotropy"]
     p_cont = eq.sphere_pressure(st, theta, radius=a, part="active", n_phi=16, supersample=1)
@@ -82,5 +94,27 @@ def compare_confined_dipoles(fluid, *, kT: float, confinement, n_particles: int,
     allc = np.concatenate(configs, axis=0)
     pick = np.linspace(0, len(allc) - 1, min(pressure_samples, len(allc))).astype(int)
     vals = np.array([fluid.pressure(pts, allc[k], modes=modes).reshape(th.shape).mean(axis=1) for k in pick])
+    tab = {}
+    if tabulated:
+        from closures.registry import Tabulated
+        from particles.brownian.estimators import pair_correlation
+
+        r_edges = np.linspace(0.0, 6.0 * fluid.radius, 25)
+        cos_edges = np.linspace(-1.0, 1.0, 9)
+        rc, cc = 0.5 * (r_edges[1:] + r_edges[:-1]), 0.5 * (cos_edges[1:] + cos_edges[:-1])
+        ori = np.broadcast_to(pz, allc.shape)
+        g = pair_correlation(allc, r_edges)
+        g2 = pair_correlation(allc, r_edges, orientations=ori, cos_edges=cos_edges)
+        g = np.where(np.isfinite(g), g, 1.0)
+        g2 = np.where(np.isfinite(g2), g2, g[:, None])
+        r_nodes = np.concatenate([[0.0], rc])
+        table2 = np.concatenate([g2[:1], g2])
+        closures = {"tabulated": Tabulated(r_nodes, np.concatenate([g[:1], g]), n_particles=n),
+                    "tabulated_oriented": Tabulated(r_nodes, table2, n_particles=n, cos=cc),
+                    "tabulated_oriented_none": Tabulated(r_nodes, table2, n_particles=n, steric="none", cos=cc)}
+        for name, cl in closures.items():
+            eq_t = ConfinedDipoles3D(fluid, kT=kT, confinement=confinement, closure=cl,
+                                     slip={"V2s": V2s} if V2s else None)
+            tab[name] = float(ConfinedDipoles3D.moments(eq_t.steady_state(grid, mass=n))["anisotropy"])
     return DipoleComparison(float(V2s), float(ratio), se, float(cont), theta, vals.mean(0),
-                            vals.std(0, ddof=1) / np.sqrt(len(pick)), np.asarray(p_cont), a)
+                            vals.std(0, ddof=1) / np.sqrt(len(pick)), np.asarray(p_cont), a, tab)

@@ -2,9 +2,12 @@
 
 Continuum: the steady state of :class:`smolu.ABP2D` for ``c1`` normalised to N, without a two-body term
 (``ideal``) and with the closures of a closed system of N particles (``c2 = (1 - 1/N) c1 c1 g``,
-:mod:`closures.pair`): ``mean_field`` (g = 1), ``excluded_volume`` and ``tabulated`` with the g(r) measured in
-the particle ensemble (pair counts over those of particles shuffled between realizations). The two-body
-velocity measured in the ensemble is tested against each closure's prediction (:mod:`closures.testing`). Particles: M realizations of N spheres with full RPY hydrodynamics in the plane
+:mod:`closures.pair`): ``mean_field`` (g = 1), ``excluded_volume``, ``tabulated`` with the g(r) measured in
+the particle ensemble (pair counts over those of particles shuffled between realizations) and
+``tabulated_oriented`` with its g(r, cos), both in the Boltzmann (potential of mean force) form; the closure
+test adds the same g with ``steric="none"`` (the exact Brownian term of particles without pair forces, as these
+are, which predicts their two-body velocity worse: docs/conventions.md, section 9). The two-body velocity measured in the ensemble is tested against each closure's prediction
+(:mod:`closures.testing`), binned in (x, y) and, separately, in (x, y, theta_1). Particles: M realizations of N spheres with full RPY hydrodynamics in the plane
 (:mod:`particles.brownian.monolayer`, Cholesky noise and the in-plane Ito drift) and, as the reference
 without hydrodynamics, the exact stationary moments of independent ABPs (:func:`particles.brownian.exact.trap_moments`).
 Radial densities ``rho(r)`` (per area, integrating to N) are binned on the same rings for all of them.
@@ -30,6 +33,7 @@ class TrapHydroComparison:
     continuum_mean_field: np.ndarray
     continuum_tabulated: np.ndarray
     continuum_excluded_volume: np.ndarray
+    continuum_tabulated_oriented: np.ndarray
     particles: np.ndarray
     particles_se: np.ndarray
     r2_exact_ideal: float
@@ -37,6 +41,7 @@ class TrapHydroComparison:
     r2_continuum_mean_field: float
     r2_continuum_tabulated: float
     r2_continuum_excluded_volume: float
+    r2_continuum_tabulated_oriented: float
     r2_particles: float
     r2_particles_se: float
     n_particles: int
@@ -45,6 +50,7 @@ class TrapHydroComparison:
     g_r: np.ndarray
     g: np.ndarray
     closure_report: object = None
+    closure_report_theta: object = None
 
     def summary_lines(self) -> list[str]:
         hi = self.r2_particles / self.r2_exact_ideal - 1
@@ -55,12 +61,14 @@ class TrapHydroComparison:
                "without HI)",
                f"<r^2> with HI, continuum (change vs continuum without HI): mean field {rel(self.r2_continuum_mean_field)}, "
                f"excluded volume {rel(self.r2_continuum_excluded_volume)}, tabulated g(r) of the particles "
-               f"{rel(self.r2_continuum_tabulated)}",
+               f"{rel(self.r2_continuum_tabulated)}, tabulated g(r, cos) {rel(self.r2_continuum_tabulated_oriented)}",
                f"measured g(r) at r = {self.g_r[0]:.2f}, {self.g_r[len(self.g_r) // 4]:.2f}: "
                f"{self.g[0]:.3f}, {self.g[len(self.g) // 4]:.3f}"]
         if self.closure_report is not None:
             out += ["closure test (two-body velocity conditional on the cell of particle 1):"] + \
                 self.closure_report.lines()
+        if self.closure_report_theta is not None:
+            out += ["closure test conditional on (x, y, theta_1), 4 theta bins:"] + self.closure_report_theta.lines()
         return out
 
 
@@ -149,15 +157,17 @@ def compare_trap_hydrodynamics(fluid, *, kT: float, v0: float, trap_stiffness: f
     # samples realization-major, so that batches of configurations hold whole realizations
     spos = np.stack(spos, 1).reshape(-1, n, 3)
     sori = np.stack(sori, 1).reshape(-1, n, 3)
+    from closures.testing import tabulated_from_ensemble
     from particles.brownian.estimators import pair_correlation
 
     g_edges = np.linspace(0.0, 8.0 * fluid.radius, 33)
     g = pair_correlation(spos, g_edges, dim=2)
     g_r = 0.5 * (g_edges[1:] + g_edges[:-1])
-    ok = np.isfinite(g)
-    tab = registry.Tabulated(np.concatenate([[0.0], g_r[ok]]), np.concatenate([[g[ok][0]], g[ok]]), n_particles=n)
+    tab = tabulated_from_ensemble(spos, sori, fluid, n_particles=n, r_edges=g_edges)
+    tab_or = tabulated_from_ensemble(spos, sori, fluid, n_particles=n, r_edges=g_edges, oriented=True)
     tb = ABP2D(fluid, closure=tab, **kw).steady_state(grid, mass=n, tol=1e-8)
-    report = None
+    to = ABP2D(fluid, closure=tab_or, **kw).steady_state(grid, mass=n, tol=1e-8)
+    report = report_theta = None
     if spos.shape[0] >= 40:
         from closures.testing import evaluate_closures
 
@@ -165,15 +175,22 @@ def compare_trap_hydrodynamics(fluid, *, kT: float, v0: float, trap_stiffness: f
 
         # the velocity is measured on cells twice as wide as the continuum's (statistics per cell)
         (x0, x1), (y0, y1), _ = grid.axes_bounds
-        mgrid = make_grid((x0, x1), (y0, y1), (max(8, grid.shape[0] // 2), max(8, grid.shape[1] // 2), 4))
+        mgrid = make_grid((x0, x1), (y0, y1), (max(8, grid.shape[0] // 2), max(8, grid.shape[1] // 2), 16))
         x, y = np.meshgrid(*mgrid.axes_coords[:2], indexing="ij")
-        report = evaluate_closures(fluid, mgrid, spos, sori, kT=kT, forces=-trap_stiffness * spos[..., :2],
-                                   force_cells=np.stack([-trap_stiffness * x, -trap_stiffness * y]), min_counts=200.0)
+        for bins in (1, 4):
+            rep = evaluate_closures(fluid, mgrid, spos, sori, kT=kT, forces=-trap_stiffness * spos[..., :2],
+                                    force_cells=np.stack([-trap_stiffness * x, -trap_stiffness * y]),
+                                    min_counts=200.0 / bins, theta_bins=bins, r_edges=g_edges,
+                                    closures=("mean_field", "excluded_volume", "tabulated", "tabulated_oriented",
+                                              "tabulated_none", "tabulated_oriented_none"))
+            report, report_theta = (rep, report_theta) if bins == 1 else (report, rep)
     return TrapHydroComparison(
         r_edges=r_edges, continuum_ideal=radial_density(lin, r_edges), continuum_mean_field=radial_density(mf, r_edges),
         continuum_tabulated=radial_density(tb, r_edges), continuum_excluded_volume=radial_density(ev, r_edges),
+        continuum_tabulated_oriented=radial_density(to, r_edges),
         r2_continuum_tabulated=float(ABP2D.moments(tb)["r2"]), r2_continuum_excluded_volume=float(ABP2D.moments(ev)["r2"]),
-        g_r=g_r, g=g, closure_report=report,
+        r2_continuum_tabulated_oriented=float(ABP2D.moments(to)["r2"]),
+        g_r=g_r, g=g, closure_report=report, closure_report_theta=report_theta,
         particles=dens.mean(axis=0), particles_se=dens.std(axis=0, ddof=1) / np.sqrt(realizations),
         r2_exact_ideal=float(r2_exact), r2_continuum_ideal=float(ABP2D.moments(lin)["r2"]),
         r2_continuum_mean_field=float(ABP2D.moments(mf)["r2"]), r2_particles=float(r2.mean()),

@@ -297,6 +297,9 @@ def plot_hydrodynamics(folder) -> pathlib.Path:
     if "continuum_tabulated" in a:
         ax.plot(rc, a["continuum_tabulated"], ":", lw=2, label=f"continuum, HI with the particles' g(r): <r^2> = "
                                                                f"{p['r2_continuum_tabulated']:.3f}")
+    if "continuum_tabulated_oriented" in a:
+        ax.plot(rc, a["continuum_tabulated_oriented"], "-.", label="continuum, HI with the particles' g(r, cos): "
+                f"<r^2> = {p['r2_continuum_tabulated_oriented']:.3f}")
     ax.set_xlabel("r / b")
     ax.set_ylabel("rho(r) (particles per area)")
     ax.set_title(f"N = {int(p['n_particles'])} active spheres per trap, M = {int(p['realizations'])}")

@@ -689,15 +689,21 @@ def run_hydro_compare(study: Study, folder: ResultsFolder, grid, *, quiet: bool 
             progress=lambda done, tot: bar.update(done - bar.n))
     arrays = {k: np.asarray(getattr(res, k)) for k in ("r_edges", "continuum_ideal", "continuum_mean_field",
                                                        "continuum_tabulated", "continuum_excluded_volume",
+                                                       "continuum_tabulated_oriented",
                                                        "particles", "particles_se", "g_r", "g")}
     values = {k: getattr(res, k) for k in ("r2_exact_ideal", "r2_continuum_ideal", "r2_continuum_mean_field",
                                            "r2_continuum_tabulated", "r2_continuum_excluded_volume",
+                                           "r2_continuum_tabulated_oriented",
                                            "r2_particles", "r2_particles_se", "n_particles", "realizations",
                                            "picard_iterations")}
     if res.closure_report is not None:
         values["closure_test"] = {"chi2_per_dof": res.closure_report.chi2_per_dof,
                                   "relative_error": res.closure_report.relative_error,
                                   "cells": res.closure_report.cells}
+    if res.closure_report_theta is not None:
+        values["closure_test_theta"] = {"chi2_per_dof": res.closure_report_theta.chi2_per_dof,
+                                        "relative_error": res.closure_report_theta.relative_error,
+                                        "cells": res.closure_report_theta.cells, "theta_bins": 4}
     folder.write_h5("hydro.h5", {"radial": (arrays, values)})
     folder.update_summary("hydrodynamics", res.summary_lines(), values)
     return values

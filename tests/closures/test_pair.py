@@ -302,9 +302,10 @@ def test_orientation_resolved_g_equals_the_direct_sum():
     assert errs[0] > 5 * errs[2] and errs[3] < errs[2] and errs[3] < 2e-3
 
 
-def test_isotropic_table_through_the_oriented_route():
-    """A g(r, cos) that does not depend on cos gives the isotropic tabulated closure (steric='none') to 1e-12, at
-    every theta_1."""
+@pytest.mark.parametrize("steric", ["none", "boltzmann"])
+def test_isotropic_table_through_the_oriented_route(steric):
+    """A g(r, cos) that does not depend on cos gives the isotropic tabulated closure to 1e-12, at every theta_1
+    (with the Boltzmann form the constant -kT mu_T grad rho part sits in the isotropic channel only)."""
     from closures.registry import Tabulated
 
     grid = make_grid((-4, 4), (-4, 4), (8, 8, 8))
@@ -312,14 +313,46 @@ def test_isotropic_table_through_the_oriented_route():
     c = np.exp(-(x**2 + y**2) / 5) * (1 + 0.5 * np.cos(th))
     r = np.linspace(0, 5, 11)
     gr = 1 - 0.6 * np.exp(-r)
-    iso = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=Tabulated(r, gr, steric="none"), slip={"V3s": 0.5})
+    force = np.stack([-x[..., 0], -0.5 * y[..., 0]])
+    iso = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=Tabulated(r, gr, steric=steric), slip={"V3s": 0.5})
     ori = MonolayerPair(FLUID, kT=1.0, grid=grid, slip={"V3s": 0.5}, angular_order=2,
-                        closure=Tabulated(r, np.repeat(gr[:, None], 3, 1), steric="none", cos=[-1, 0, 1]))
-    u0, w0 = iso.velocities(c)
-    u1, w1 = ori.velocities(c)
+                        closure=Tabulated(r, np.repeat(gr[:, None], 3, 1), steric=steric, cos=[-1, 0, 1]))
+    u0, w0 = iso.velocities(c, force)
+    u1, w1 = ori.velocities(c, force)
     assert u1.shape == (2, 8, 8, 8) and w1.shape == (8, 8, 8)
     assert np.abs(u1 - u0[..., None]).max() < 1e-12 * np.abs(u0).max()
     assert np.abs(w1 - w0[..., None]).max() < 1e-12 * np.abs(w0).max()
+
+
+def test_boltzmann_form_adds_the_potential_of_mean_force():
+    """For the same g (smooth, g(0) = 0.5), Boltzmann form - no-force form = kT Int (mu_12 - mu_T) . grad_2 g rho:
+    checked against a direct sum with the analytic g'; the two discretisations converge to it (9.4 %, 2.4 % at
+    h = 0.75, 0.375 b)."""
+    from closures.convolution import direct_sum
+    from closures.registry import Tabulated
+
+    rn = np.linspace(0, 12, 1201)
+    gn = 1 - 0.5 * np.exp(-rn**2 / 4)
+    errs = []
+    for n in (16, 32):
+        grid = make_grid((-6, 6), (-6, 6), (n, n, 4))
+        x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+        c = np.repeat(np.exp(-(x**2 + y**2) / 4)[:, :, None], 4, axis=2)
+        none = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=Tabulated(rn, gn, steric="none")).velocities(c)[0]
+        bol = MonolayerPair(FLUID, kT=1.0, grid=grid, closure=Tabulated(rn, gn)).velocities(c)[0]
+        rho = c.sum(2) * grid.discretization[2]
+
+        def kern(r):
+            rr = np.linalg.norm(r, axis=-1)
+            xh = np.where(rr[..., None] > 0, r / np.where(rr > 0, rr, 1.0)[..., None], 0)
+            grad2 = -(0.25 * rr * np.exp(-rr**2 / 4))[..., None] * xh  # grad_2 g(|R_1 - R_2|) = -g'(r) x^
+            m = gu.mu_tt(np.where(rr[..., None] > 0, r, [1e-9, 0, 0]), B, FLUID.viscosity)
+            return np.einsum("...ab,...b->...a", m - FLUID.mu_t * np.eye(3), grad2)[..., :2, None]
+
+        ref = direct_sum(kern, rho[None], grid.discretization[:2])
+        errs.append(np.abs(bol - none - ref).max() / np.abs(ref).max())
+        assert np.abs(ref).max() > 0.5 * np.abs(none).max()  # a large term
+    assert errs[1] < 0.03 and errs[0] / errs[1] > 3, errs
 
 
 def test_divergence_form_of_the_brownian_term():

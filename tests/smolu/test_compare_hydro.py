@@ -40,8 +40,12 @@ def test_small_comparison_runs_and_is_consistent():
     # excluded volume removes the overlap region's converging flow and adds the steric push: the cloud swells
     assert res.r2_continuum_excluded_volume > res.r2_continuum_ideal
     assert res.g.shape == res.g_r.shape and np.isfinite(res.g[:8]).all()
-    assert res.closure_report is not None and set(res.closure_report.chi2_per_dof) == {
-        "mean_field", "excluded_volume", "tabulated"}
+    names = {"mean_field", "excluded_volume", "tabulated", "tabulated_oriented", "tabulated_none",
+             "tabulated_oriented_none"}
+    assert res.closure_report is not None and set(res.closure_report.chi2_per_dof) == names
+    assert res.closure_report_theta is not None and set(res.closure_report_theta.chi2_per_dof) == names
+    assert res.closure_report_theta.measured.shape[-1] == 4  # binned in theta_1
+    assert abs((res.continuum_tabulated_oriented * area).sum() / 2 - 1) < 0.02
     assert any("closure test" in line for line in res.summary_lines())
 
 
