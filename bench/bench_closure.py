@@ -1,7 +1,9 @@
 """Benchmark: the two-body (closure) term per right-hand side against the FFTs it needs.
 
 * 3D, fixed orientation (closures.pair.FixedOrientationPair, mean field, 2s slip): 64^3 cells;
-* monolayer (closures.pair.MonolayerPair, mean field, 2s + 3t slip, torque): 128 x 128 x 64 (x, y, theta).
+* monolayer (closures.pair.MonolayerPair, mean field, 2s + 3t slip, torque): 128 x 128 x 64 (x, y, theta);
+* the same with an orientation-resolved g(r, cos) (angular_order 3: 7 channels, 21 inverse FFTs, pair fields
+  on (x, y, theta)).
 
 The floor is the cost of the same number of forward and inverse real FFTs on the same padded grid
 (closures.convolution.fft_floor), measured in the same run; the ratio is what the moments, the kernel
@@ -67,6 +69,25 @@ def main():
     print(f"monolayer 128x128x64: pair fields {t_pair * 1e3:7.1f} ms, FFT floor ({conv.n_in} fwd + {conv.n_out} inv "
           f"on 256^2) {floor * 1e3:6.2f} ms: {t_pair / floor:.2f}x floor; whole RHS {t_rhs * 1e3:.1f} ms vs one-body "
           f"RHS {t_lin * 1e3:.1f} ms; setup {setup:.1f} s", flush=True)
+
+    from closures.registry import Tabulated
+
+    r = np.linspace(0, 8, 33)
+    cos = np.linspace(-1, 1, 9)
+    table = 1 + 0.5 * np.exp(-r[:, None] / 2) * cos[None, :]
+    eq = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1, slip={"V2s": 1.0, "V3t": 0.5}, supersample=1,
+               closure=Tabulated(r, table, cos=cos), angular_order=3)
+    t0 = time.perf_counter()
+    eq.pair_fields(state.data, grid)
+    setup = time.perf_counter() - t0
+    t_pair = best(lambda: eq.pair_fields(state.data, grid))
+    conv = eq._pair.conv
+    floor = fft_floor(grid.shape[:2], conv.n_in, conv.n_out, workers=conv.workers)
+    rhs = eq.make_evolution_rate(state, None)
+    t_rhs = best(lambda: rhs(state.data))
+    print(f"monolayer 128x128x64, g(r, cos): pair fields {t_pair * 1e3:7.1f} ms, FFT floor ({conv.n_in} fwd + "
+          f"{conv.n_out} inv on 256^2) {floor * 1e3:6.2f} ms: {t_pair / floor:.2f}x floor; whole RHS "
+          f"{t_rhs * 1e3:.1f} ms vs one-body RHS {t_lin * 1e3:.1f} ms; setup {setup:.1f} s", flush=True)
 
 
 if __name__ == "__main__":

@@ -14,8 +14,8 @@ the midpoint rule of ``Int K(R - R') s(R') dR'``. Two conventions:
   Fourier transform ``K^(k)``, evaluated at ``k = 2 pi m / L``; the ``k = 0`` term is dropped, i.e. the
   box has zero mean flow (the suspension's own backflow balances its net force, the Hasimoto
   convention). The result is the spectrally exact periodic convolution of the trigonometric
-  interpolant of ``s``. ``compact`` adds a real-space kernel of short range (support within half the box,
-  e.g. ``(g - 1) K`` of a closure), sampled at the minimum-image offsets: its periodic sum is then exact.
+  interpolant of ``s``. A short-range real-space part (support within half the box, e.g. ``(g - 1) K`` of a
+  closure) enters through :func:`min_image_transform`: its periodic sum is then exact.
 
 Kernels are callables of the offsets ``r`` (..., 3) (free space; 2D grids get ``r_z = 0``: the monolayer)
 or of the wave vectors ``k`` (..., 3) (periodic), returning (..., n_out, n_in). The value at ``r = 0`` must
@@ -33,7 +33,7 @@ from numba import prange
 
 from particles._jit import jit
 
-__all__ = ["Convolution", "direct_sum", "offsets", "fft_floor"]
+__all__ = ["Convolution", "direct_sum", "offsets", "fft_floor", "min_image_transform"]
 
 
 def _check(shape, spacing):
@@ -63,6 +63,22 @@ def offsets(shape, spacing) -> np.ndarray:
     return _as3(np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1))
 
 
+def min_image_transform(kernel, shape, spacing) -> np.ndarray:
+    """``sum_j K(r_j) e^{-i k.r_j} dV`` (..., n_out, n_in) at the wave vectors of a periodic :class:`Convolution`
+    (rfft layout) for a short-range real-space kernel sampled at the minimum-image offsets ``r_j`` of the
+    box: added to a Fourier kernel it contributes its exact periodic sum (the kernel must vanish beyond half
+    the box)."""
+    shape, spacing = _check(shape, spacing)
+    axes = [np.fft.fftfreq(n, 1.0 / n) * h for n, h in zip(shape, spacing)]
+    r = _as3(np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kr = np.asarray(kernel(r), dtype=float)
+    if not np.all(np.isfinite(kr)):
+        raise ValueError("the kernel is not finite at some offset (regularise it at r = 0)")
+    kh = sfft.rfftn(np.moveaxis(kr, (-2, -1), (0, 1)), axes=tuple(range(2, 2 + len(shape))))
+    return np.moveaxis(kh, (0, 1), (-2, -1)) * float(np.prod(spacing))
+
+
 def _wavevectors(shape, spacing) -> np.ndarray:
     ks = [2 * np.pi * np.fft.fftfreq(n, h) for n, h in zip(shape[:-1], spacing[:-1])]
     ks.append(2 * np.pi * np.fft.rfftfreq(shape[-1], spacing[-1]))
@@ -78,33 +94,19 @@ class Convolution:
             (periodic, the continuous Fourier transform ``Int K(r) e^{-i k.r} dr``; complex allowed).
         shape, spacing: the grid (2 or 3 axes).
         periodic: free space (False) or a periodic box (True).
-        compact: periodic only: callable ``r (..., 3) -> (..., n_out, n_in)`` of the minimum-image offsets, a
-            short-range real-space part added to the Fourier kernel (it must vanish beyond half the box).
         workers: threads of scipy.fft (default 1: on few cores, threaded FFTs between numba-parallel kernels
             measured slower overall, 17.6 vs 14.0 ms per monolayer right-hand side at 128 x 128 x 64).
     """
 
-    def __init__(self, kernel, shape, spacing, periodic: bool = False, workers: int = 1, compact=None):
+    def __init__(self, kernel, shape, spacing, periodic: bool = False, workers: int = 1):
         self.shape, self.spacing = _check(shape, spacing)
         self.periodic = bool(periodic)
         self.workers = workers
         self.cell_volume = float(np.prod(self.spacing))
-        if compact is not None and not self.periodic:
-            raise ValueError("compact kernels are for periodic boxes (free-space kernels are sampled in real space)")
         if self.periodic:
             k = _wavevectors(self.shape, self.spacing)
             kh = np.asarray(kernel(k))
             kh = kh.reshape(kh.shape[: len(self.shape)] + kh.shape[-2:]).astype(complex)
-            if compact is not None:
-                axes = [np.fft.fftfreq(n, 1.0 / n) * h for n, h in zip(self.shape, self.spacing)]
-                r = _as3(np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1))  # minimum-image offsets
-                kr = np.asarray(compact(r), dtype=float)
-                kr = kr.reshape(kr.shape[: len(self.shape)] + kr.shape[-2:])
-                if not np.all(np.isfinite(kr)):
-                    raise ValueError("the compact kernel is not finite at some offset (regularise it at r = 0)")
-                kh = kh + np.moveaxis(sfft.rfftn(np.moveaxis(kr, (-2, -1), (0, 1)),
-                                                 axes=tuple(range(2, 2 + len(self.shape))), workers=workers),
-                                      (0, 1), (-2, -1)) * self.cell_volume
             kh[(0,) * len(self.shape)] = 0.0  # zero mean flow
             self.padded = self.shape
         else:

@@ -38,7 +38,7 @@ from particles._jit import jit
 from particles.greens import unbounded as gu
 from particles.modes import SlipModes
 
-from .convolution import Convolution
+from .convolution import Convolution, min_image_transform
 from .registry import get
 
 __all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS", "rpy_fourier", "rpy_fourier_monolayer", "slip_fourier"]
@@ -154,6 +154,39 @@ def _angular_coefficients(closure, rr, b, order: int, quad: int = 256):
     return np.array(out)
 
 
+def _periodic_correction(pair, sub: int, n_f: int):
+    """Fourier layout (..., 3, n_f + 1) of ``(g - 1) K`` for a periodic box: the closure's kernel minus the
+    mean-field one (``pair._kernel_g(r, g)``), short-ranged because g = 1 beyond its table, sampled at the
+    minimum-image offsets (:func:`closures.convolution.min_image_transform`), gradient columns folded into the
+    rho column by the spectral gradient ``i k``; 0 for the mean field."""
+    cl, b = pair.closure, pair.b
+    if isinstance(cl, type(get("mean_field"))) or not cl.hydrodynamic:
+        return 0.0
+    reach = {"excluded_volume": 2 * b, "wca": 2 ** (1 / 6) * getattr(cl, "sigma", 0.0) * b,
+             "tabulated": max(cl.r) if cl.name == "tabulated" else 0.0}.get(cl.name, np.inf)
+    half = 0.5 * min(n * h for n, h in zip(pair.shape, pair.spacing))
+    if not reach < half:
+        raise ValueError(f"the closure's g differs from 1 out to r = {reach:g}, beyond half the periodic box "
+                         f"({half:g}): use a larger box")
+
+    def delta(r):
+        rr = np.linalg.norm(r, axis=-1)
+        return pair._kernel_g(r, cl.g(rr, b)) - pair._kernel_g(r, np.ones(rr.shape))
+
+    kh = min_image_transform(lambda r: _supersampled(delta, r, pair.spacing, sub), pair.shape, pair.spacing)
+    from .convolution import _wavevectors
+
+    k = _wavevectors(pair.shape, pair.spacing)[..., :len(pair.shape)]
+    out = np.zeros(kh.shape[:-1] + (n_f + 1,), complex)
+    out[..., :n_f] = kh[..., :n_f]
+    if pair.divergence_form:  # kT [(g - 1) div mu] acts on rho (no such column in 3D: div mu = 0)
+        if kh.shape[-1] > n_f:
+            out[..., n_f] = kh[..., n_f]
+    else:  # the Brownian columns act on grad rho: i k rho^
+        out[..., n_f] = np.einsum("...oa,...a->...o", kh[..., n_f:n_f + len(pair.shape)], 1j * k)
+    return out
+
+
 class MonolayerPair:
     """Two-body velocity ``U`` (in plane) and angular velocity ``W_z`` of spheres in the plane z = 0 with
     orientations ``p = (cos theta, sin theta, 0)``, from c1 on an (x, y, theta) grid: fields of (x, y), or of
@@ -185,9 +218,9 @@ class MonolayerPair:
         self.periodic = bool(grid.periodic[0] and grid.periodic[1])
         if any(grid.periodic[:2]) and not self.periodic:
             raise ValueError("mixed periodic and free x, y axes are not supported: both periodic or neither")
-        if self.periodic and (slip or self.closure.name not in ("mean_field", "ideal", "effective_speed")):
-            raise ValueError("periodic monolayers support the mean-field mobility term only (forces and the "
-                             "Brownian term, no slip): the quasi-2D Fourier kernel of RPY")
+        if self.periodic and (slip or self.closure.orientational):
+            raise ValueError("periodic monolayers support the mobility and Brownian terms with an isotropic g (no "
+                             "slip, no orientation-resolved g): the quasi-2D Fourier kernel of RPY plus (g - 1) K")
         # the divergence form of the Brownian term when there are no pair forces (registry docstring)
         self.divergence_form = self.closure.steric == "none"
         self.orientational = bool(self.closure.orientational)
@@ -257,6 +290,10 @@ class MonolayerPair:
                     k[..., 2, self._i_h + h] += w_t * ph[it] / norm * gslip * w[..., 2]
         return k
 
+    def _kernel_g(self, r, gval):
+        """The kernel (..., 3, sources) for the pair correlation values ``gval`` (...) at the offsets r (isotropic)."""
+        return self._unit_kernel(r, gval)
+
     def _kernel(self, r):
         """(..., 3 n_channels, sources): channel c = (m, cos | sin) carries ``a_m(r) cos(m phi)`` or
         ``a_m(r) sin(m phi)`` (phi the angle of r) times the unit kernel; one channel ``g(r)`` if isotropic."""
@@ -294,7 +331,8 @@ class MonolayerPair:
                 k[..., 2, 2] = -self.kT * np.einsum("...b,...b->...", rt, iq)
                 return k
 
-            self.conv = Convolution(fourier, self.shape, self.spacing, periodic=True)
+            correction = _periodic_correction(self, sub, n_f=2)
+            self.conv = Convolution(lambda q: fourier(q) + correction, self.shape, self.spacing, periodic=True)
             return
         kern = lambda r: _supersampled(self._kernel, r, self.spacing, sub)  # noqa: E731
         self.conv = Convolution(kern, self.shape, self.spacing, periodic=False)
@@ -349,7 +387,7 @@ class MonolayerPair:
         if self.closure.pair_factor != 1.0:
             out *= self.closure.pair_factor
         if self.orientational:  # U(R, theta_1) = sum_c basis_c(theta_1) U_c(R)
-            out = np.einsum("cknm,ct->knmt", out.reshape((self.n_channels, 3) + self.shape), self._channel_basis)
+            out = (out.reshape(self.n_channels, -1).T @ self._channel_basis).reshape((3,) + self.shape + (-1,))
         return out[:2], out[2]
 
 
@@ -399,13 +437,17 @@ class FixedOrientationPair:
                              "(greens=...) use steric='boltzmann'")
         if any(grid.periodic) and not self.periodic:
             raise ValueError("mixed periodic and free axes are not supported: all periodic or none")
-        if self.periodic and (set(self.slip) - {"V2s", "V3t"} or not isinstance(self.closure, type(get("mean_field")))):
-            raise ValueError("periodic boxes support the mean-field closure with 2s and 3t slip only (Fourier kernels)")
+        mean_field = isinstance(self.closure, type(get("mean_field")))
+        if self.periodic and (set(self.slip) - {"V2s", "V3t"} or (self.slip and not mean_field)
+                              or self.closure.orientational):
+            raise ValueError("periodic boxes support 2s and 3t slip with the mean-field closure, and mobility and "
+                             "Brownian terms with an isotropic g (Fourier kernels plus (g - 1) K)")
         if not self.closure.hydrodynamic:
             self.conv = None
             return
         if self.periodic:
-            self.conv = Convolution(self._fourier, self.shape, self.spacing, periodic=True)
+            correction = _periodic_correction(self, int(supersample), n_f=3)
+            self.conv = Convolution(lambda k: self._fourier(k) + correction, self.shape, self.spacing, periodic=True)
         else:
             self.conv = Convolution(lambda r: _supersampled(self._kernel, r, self.spacing, int(supersample)),
                                     self.shape, self.spacing)
@@ -417,6 +459,10 @@ class FixedOrientationPair:
         gval = self.closure.g_oriented(rr, cos, self.b)
         if self.closure.orientational and np.any(rr == 0):  # no direction at r = 0: the average over cos
             gval = np.where(rr == 0, self.closure.cos_average(0.0, self.b), gval)
+        return self._kernel_g(r, gval)
+
+    def _kernel_g(self, r, gval):
+        """The kernel (..., 3, sources) for the pair correlation values ``gval`` (...) at the offsets r."""
         tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, gval, self.mu_t, self.greens)
         n_b = 0 if self.divergence_form else 3
         k = np.zeros(r.shape[:-1] + (3, 3 + n_b + (1 if self.slip else 0)))

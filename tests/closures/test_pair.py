@@ -406,3 +406,52 @@ def test_oriented_g_for_fixed_orientation():
     iso = FixedOrientationPair(FLUID, kT=1.0, grid=grid, orientation=p, supersample=1, slip={"V2s": 0.5},
                                closure=Tabulated(r, 1 + 0.7 * np.exp(-r / 2) / 3, steric="none")).velocity(rho, force)
     assert np.abs(u - iso).max() > 1e-2 * np.abs(iso).max()  # the orientation dependence matters
+
+
+def _closure_part(pair_cls, grid, args, closure, ref_closure):
+    return pair_cls(FLUID, kT=1.0, grid=grid, closure=closure).velocities(*args)[0] if pair_cls is MonolayerPair \
+        else pair_cls(FLUID, kT=1.0, grid=grid, closure=closure).velocity(*args)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_periodic_closures_add_the_short_range_correction(dim):
+    """Periodic boxes with g != 1: Fourier kernel of the mean field plus the minimum-image sum of (g - 1) K. For
+    a blob in the middle of the box the closure's part (closure minus the g = 1 kernel of the same form) equals
+    the free-space one: to 1e-12 (2D) / 1e-9 (3D) without pair forces (the same rho column), and converging with
+    h in the Boltzmann form, whose gradient is spectral in the box and a central difference in free space
+    (measured: monolayer 1.3 % -> 0.35 % (tabulated), 1.7 % -> 0.46 % (excluded volume) at h = 1, 0.5 b; 3D
+    7.7 % -> 2.5 %, 8.5 % -> 3.0 % at h = 1.33, 0.67 b)."""
+    from closures.registry import Tabulated
+
+    r = np.linspace(0, 6, 61)
+    g = 1 - 0.5 * np.exp(-r**2)
+    one = lambda steric: Tabulated(r, np.ones_like(r), steric=steric)  # noqa: E731  g = 1, same Brownian form
+    errs = {"none": [], "boltzmann": [], "excluded_volume": []}
+    for n in ((24, 48) if dim == 2 else (12, 24)):
+        parts = []
+        for per in (True, False):
+            if dim == 2:
+                grid = make_grid((-12, 12), (-12, 12), (n, n, 4), periodic=(per, per))
+                x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+                args = (np.repeat(np.exp(-(x**2 + y**2) / 4)[:, :, None], 4, axis=2), np.stack([-x, -y]))
+                cls = MonolayerPair
+            else:
+                grid = pde.CartesianGrid([(-8, 8)] * 3, [n] * 3, periodic=per)
+                X = np.meshgrid(*grid.axes_coords, indexing="ij")
+                args = (np.exp(-sum(x**2 for x in X) / 2), np.stack([-x for x in X]))
+                cls = FixedOrientationPair
+            parts.append({
+                "none": _closure_part(cls, grid, args, Tabulated(r, g, steric="none"), None)
+                - _closure_part(cls, grid, args, one("none"), None),
+                "boltzmann": _closure_part(cls, grid, args, Tabulated(r, g), None)
+                - _closure_part(cls, grid, args, one("boltzmann"), None),
+                "excluded_volume": _closure_part(cls, grid, args, "excluded_volume", None)
+                - _closure_part(cls, grid, args, one("boltzmann"), None)})
+        for name in errs:
+            errs[name].append(np.abs(parts[0][name] - parts[1][name]).max() / np.abs(parts[1][name]).max())
+    assert max(errs["none"]) < (1e-11 if dim == 2 else 1e-8), errs
+    for name in ("boltzmann", "excluded_volume"):
+        assert errs[name][1] < (0.006 if dim == 2 else 0.035) and errs[name][0] / errs[name][1] > 2.5, errs
+    with pytest.raises(ValueError, match="beyond half the periodic box"):
+        MonolayerPair(FLUID, kT=1.0, grid=make_grid((0, 8), (0, 8), (8, 8, 4), periodic=(True, True)),
+                      closure=Tabulated(r, g))

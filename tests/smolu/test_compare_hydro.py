@@ -64,8 +64,8 @@ def test_mean_field_misses_the_expansion_of_a_trapped_active_pair():
     """Closure test (measured, 2026-12-13): two active spheres in a trap with RPY hydrodynamics spread out
     (+12 % in <r^2>), while the mean-field closure -- exact to first order in the pair mobility -- predicts a
     2 % compression: the expansion comes from pair correlations that HI build within ~0.2 D_R^-1 (g(r) ~ 0.5 at
-    contact). The closure with the particles' own g(r) recovers most of it, and it predicts the measured two-body
-    velocity far better than mean field does."""
+    contact). The closure with the particles' own g(r) recovers most of it (5.08 vs 5.19 +- 0.02), and it predicts
+    the measured two-body velocity far better than mean field does (chi2/dof 4.9 vs 211 over 112 cells)."""
     grid = make_grid((-8, 8), (-8, 8), (40, 40, 16))
     res = compare_trap_hydrodynamics(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.75, n_particles=2, grid=grid,
                                      realizations=20000, steps=2500, dt=2e-3, seed=4, sample_every=100, samples=10)
@@ -77,6 +77,13 @@ def test_mean_field_misses_the_expansion_of_a_trapped_active_pair():
     rep = res.closure_report
     assert rep.chi2_per_dof["tabulated"] < 0.2 * rep.chi2_per_dof["mean_field"]
     assert rep.relative_error["tabulated"] < 0.5 * rep.relative_error["mean_field"]
+    # measured 2026-12-13: the same g without pair forces (exact Brownian term on the product closure) does worse
+    # (chi2/dof 45 vs 4.9); binned in theta_1 too, the orientation-resolved g does better (3.6 vs 5.0)
+    assert rep.chi2_per_dof["tabulated_none"] > 3 * rep.chi2_per_dof["tabulated"]
+    rt = res.closure_report_theta
+    assert rt.chi2_per_dof["tabulated_oriented"] < rt.chi2_per_dof["tabulated"] - 10 * np.sqrt(2 / (3 * rt.cells))
+    gain_or = res.r2_continuum_tabulated_oriented - res.r2_continuum_ideal
+    assert 0.5 * gain_particles < gain_or < 1.5 * gain_particles
 
 
 def test_trap_release_small():
