@@ -39,26 +39,10 @@ from particles.greens import unbounded as gu
 from particles.modes import SlipModes
 
 from .convolution import Convolution, min_image_transform
+from .periodic_slip import _MODE, SLIP_KEYS, _check_slip, monolayer_slip_harmonics_fourier, slip_fourier_3d
 from .registry import get
 
 __all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS", "rpy_fourier", "rpy_fourier_monolayer", "slip_fourier"]
-
-#: uniaxial slip amplitudes accepted by the pair terms (those with pair flows)
-SLIP_KEYS = ("V2s", "V3t", "V3a", "V3s", "V4a")
-_MODE = {"V2s": "2s", "V3t": "3t", "V3a": "3a", "V3s": "3s", "V4a": "4a"}
-
-
-def _check_slip(slip):
-    slip = dict(slip or {})
-    bad = set(slip) - set(SLIP_KEYS)
-    if bad:
-        raise ValueError(f"unknown slip amplitudes {sorted(bad)}; valid: {list(SLIP_KEYS)} "
-                         "(1s and 2a slip make no flow)")
-    for k, v in slip.items():
-        if not np.isfinite(float(v)):
-            raise ValueError(f"slip amplitude {k} must be finite, got {v!r}")
-    return {k: float(v) for k, v in slip.items() if float(v) != 0.0}
-
 
 @jit(parallel=True)
 def _theta_moments(c, w, out):
@@ -218,9 +202,10 @@ class MonolayerPair:
         self.periodic = bool(grid.periodic[0] and grid.periodic[1])
         if any(grid.periodic[:2]) and not self.periodic:
             raise ValueError("mixed periodic and free x, y axes are not supported: both periodic or neither")
-        if self.periodic and (slip or self.closure.orientational):
-            raise ValueError("periodic monolayers support the mobility and Brownian terms with an isotropic g (no "
-                             "slip, no orientation-resolved g): the quasi-2D Fourier kernel of RPY plus (g - 1) K")
+        mean_field = isinstance(self.closure, type(get("mean_field")))
+        if self.periodic and (self.closure.orientational or (slip and not mean_field)):
+            raise ValueError("periodic monolayers support the mean field (mobility, Brownian and slip terms: "
+                             "quasi-2D Fourier kernels) and, without slip, any isotropic g (plus (g - 1) K)")
         # the divergence form of the Brownian term when there are no pair forces (registry docstring)
         self.divergence_form = self.closure.steric == "none"
         self.orientational = bool(self.closure.orientational)
@@ -323,12 +308,17 @@ class MonolayerPair:
         if self.periodic:
             def fourier(q):
                 tt, rt = rpy_fourier_monolayer(q, self.b, self.eta)
-                k = np.zeros(q.shape[:-1] + (3, 3), complex)
+                n_h = len(self._phi)
+                k = np.zeros(q.shape[:-1] + (3, 3 + n_h), complex)
                 k[..., 0:2, 0:2] = tt
                 k[..., 2, 0:2] = rt
                 iq = 1j * q[..., :2]  # spectral gradient: the Brownian term acts on rho
                 k[..., 0:2, 2] = -self.kT * np.einsum("...ab,...b->...a", tt, iq)
                 k[..., 2, 2] = -self.kT * np.einsum("...b,...b->...", rt, iq)
+                if n_h:  # the neighbours' slip, on the theta harmonics of c1 (closures.periodic_slip)
+                    ut, wz = monolayer_slip_harmonics_fourier(q, self.slip, self.b, self.order)
+                    k[..., 0:2, 3:] = ut
+                    k[..., 2, 3:] = wz
                 return k
 
             correction = _periodic_correction(self, sub, n_f=2)
@@ -357,9 +347,11 @@ class MonolayerPair:
         if self.periodic:
             if torque_density is not None and np.any(torque_density):
                 raise ValueError("torques are not supported in periodic monolayers")
-            rho = c.sum(axis=2) * ht if rho is None else rho
+            harm = harmonics if harmonics is not None else (self.moments(c) if len(self._phi) else None)
+            if rho is None:
+                rho = harm[0] if harm is not None else c.sum(axis=2) * ht
             f = np.zeros((2,) + rho.shape) if force is None else np.asarray(force, float) * rho
-            return np.concatenate([f, rho[None]])
+            return np.concatenate([f, rho[None]] + ([harm] if len(self._phi) else []))
         harm = harmonics if harmonics is not None else (self.moments(c) if len(self._phi) else None)
         if rho is None:
             rho = harm[0] if harm is not None else c.sum(axis=2) * ht
@@ -438,10 +430,9 @@ class FixedOrientationPair:
         if any(grid.periodic) and not self.periodic:
             raise ValueError("mixed periodic and free axes are not supported: all periodic or none")
         mean_field = isinstance(self.closure, type(get("mean_field")))
-        if self.periodic and (set(self.slip) - {"V2s", "V3t"} or (self.slip and not mean_field)
-                              or self.closure.orientational):
-            raise ValueError("periodic boxes support 2s and 3t slip with the mean-field closure, and mobility and "
-                             "Brownian terms with an isotropic g (Fourier kernels plus (g - 1) K)")
+        if self.periodic and ((self.slip and not mean_field) or self.closure.orientational):
+            raise ValueError("periodic boxes support the mean field (mobility, Brownian and slip terms: Fourier "
+                             "kernels) and, without slip, any isotropic g (plus (g - 1) K)")
         if not self.closure.hydrodynamic:
             self.conv = None
             return
@@ -509,37 +500,9 @@ class FixedOrientationPair:
 
 
 def slip_fourier(k, p, slip, b):
-    """Fourier transforms (..., 3) of the propulsion kernels of a neighbour with fixed orientation p, for a
-    periodic box (k = 0 dropped by the caller's convolution):
-
-    * 2s: ``pi^(T,2s).E = -(20 pi eta b^2/3) F^0 F^1 d_k G_ij E_jk`` (x the offset from the source; the exterior
-      flow is the stresslet plus its Faxen corrections) ->
-      ``-(20 pi b^2/3) sinc(kb) j(kb) i (I - k k/k^2).(E.k)/k^2``, ``E = V2s Y2(p)``;
-    * 3t: ``pi^(T,3t).V = (b^3/45) grad grad(1/r).V`` (a potential flow) -> ``-(4 pi b^3/45) sinc(kb)^2 k (k.V)/k^2``,
-      ``V = V3t p``.
-
-    ``sinc = sin x/x`` and ``j = 3 (sin x - x cos x)/x^3`` share the first two Taylor terms of the Faxen operators
-    ``1 + b^2 lap/6`` and ``1 + b^2 lap/10``; the higher ones act on biharmonic fields and vanish outside the
-    spheres, so the kernels are exact for r > 2b and regular inside."""
-    k = np.asarray(k, float)
-    k2 = np.einsum("...a,...a->...", k, k)
-    kk = np.sqrt(k2)
-    x = kk * b
-    with np.errstate(invalid="ignore", divide="ignore"):
-        sinc = np.where(x > 0, np.sin(x) / np.where(x > 0, x, 1.0), 1.0)
-        jr = np.where(x > 1e-4, 3 * (np.sin(x) - x * np.cos(x)) / np.where(x > 1e-4, x, 1.0) ** 3, 1 - x**2 / 10)
-        inv = np.where(k2 > 0, 1.0 / np.where(k2 > 0, k2, 1.0), 0.0)
-    out = np.zeros(k.shape, complex)
-    p = np.asarray(p, float)
-    if slip.get("V2s", 0.0):
-        e = slip["V2s"] * (np.outer(p, p) - np.eye(3) / 3)
-        ek = np.einsum("ab,...b->...a", e, k)
-        proj = ek - k * (np.einsum("...a,...a->...", k, ek) * inv)[..., None]
-        out += -(20 * np.pi * b**2 / 3) * (sinc * jr * inv)[..., None] * 1j * proj
-    if slip.get("V3t", 0.0):
-        v = slip["V3t"] * p
-        out += -(4 * np.pi * b**3 / 45) * (sinc**2 * inv * np.einsum("...a,a->...", k, v))[..., None] * k
-    return out
+    """Fourier transforms (..., 3) of the translational propulsion kernels of a neighbour with fixed orientation p
+    (all modes), exact for r > 2b and regular inside: :func:`closures.periodic_slip.slip_fourier_3d`."""
+    return slip_fourier_3d(k, p, slip, b)[0]
 
 
 def rpy_fourier_monolayer(q, b, eta, nodes: int = 400):

@@ -146,5 +146,5 @@ def test_periodic_monolayer_single_mode():
     assert np.allclose(u, want_u, atol=1e-12 * np.abs(want_u).max())
     assert np.allclose(w, want_w, atol=1e-12 * np.abs(want_w).max())
     assert np.abs(want_w).max() > 1e-3
-    with pytest.raises(ValueError, match="no slip"):
-        MonolayerPair(fluid, kT=1.0, grid=grid, closure="mean_field", slip={"V2s": 1.0})
+    with pytest.raises(ValueError, match="without slip"):  # slip with g != 1: the regularised interior is unknown
+        MonolayerPair(fluid, kT=1.0, grid=grid, closure="excluded_volume", slip={"V2s": 1.0})

@@ -455,3 +455,24 @@ def test_periodic_closures_add_the_short_range_correction(dim):
     with pytest.raises(ValueError, match="beyond half the periodic box"):
         MonolayerPair(FLUID, kT=1.0, grid=make_grid((0, 8), (0, 8), (8, 8, 4), periodic=(True, True)),
                       closure=Tabulated(r, g))
+
+
+def test_periodic_monolayer_slip_converges_to_free_space():
+    """Periodic monolayer, mean field with 2s + 3t slip (quasi-2D Fourier kernels of closures.periodic_slip on the
+    theta harmonics of c1): far from a blob (9 b) the pair velocity approaches the free-space one as the box grows,
+    the images falling as L^-3 (measured 15 %, 1.7 % at L = 32, 64 b: 8.7x)."""
+    slip = {"V2s": 0.8, "V3t": -0.6}
+    errs = []
+    for L in (32.0, 64.0):
+        n = int(L / 0.5)
+        out = []
+        for per in (True, False):
+            grid = make_grid((-L / 2, L / 2), (-L / 2, L / 2), (n, n, 8), periodic=(per, per))
+            x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
+            c = np.exp(-(x**2 + y**2) / 2) * (1 + 0.6 * np.cos(th - 0.5) + 0.3 * np.cos(2 * th))
+            u, w = MonolayerPair(FLUID, kT=1e-12, grid=grid, closure="mean_field", slip=slip,
+                                 supersample=1).velocities(c)
+            i, j = n // 2 + 18, n // 2 + 4  # (9 b, 2 b) from the blob's centre
+            out.append(np.array([u[0, i, j], u[1, i, j], w[i, j]]))
+        errs.append(np.abs(out[0] - out[1]).max() / np.abs(out[1]).max())
+    assert errs[1] < 0.025 and errs[0] / errs[1] > 6, errs
