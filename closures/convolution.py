@@ -136,7 +136,8 @@ class Convolution:
             raise ValueError(f"sources must have shape {(self.n_in,) + self.shape}, got {s.shape}")
         sh = sfft.rfftn(s, s=self.padded, axes=self._axes, workers=self.workers)
         uh = np.empty((self.n_out,) + sh.shape[1:], complex)
-        _contract(self._kh_flat, sh.reshape(self.n_in, -1), uh.reshape(self.n_out, -1))
+        contract = _contract_blocked if self.n_out > 8 else _contract
+        contract(self._kh_flat, sh.reshape(self.n_in, -1), uh.reshape(self.n_out, -1))
         u = sfft.irfftn(uh, s=self.padded, axes=self._axes, workers=self.workers)
         if self.periodic:  # u = (1/N) sum_k K^(k) s^_k e^{i k x}: the box integral of K_per(x - y) s(y)
             return u
@@ -145,7 +146,8 @@ class Convolution:
 
 @jit(parallel=True)
 def _contract(kh, sh, out):
-    """``out[a, k] = sum_b kh[a, b, k] sh[b, k]`` over flattened wave vectors k (parallel over k)."""
+    """``out[a, k] = sum_b kh[a, b, k] sh[b, k]`` over flattened wave vectors k (parallel over k): best for few
+    outputs (the sums stay in registers)."""
     n_out, n_in, nk = kh.shape
     for k in prange(nk):
         for a in range(n_out):
@@ -153,6 +155,23 @@ def _contract(kh, sh, out):
             for b in range(n_in):
                 acc += kh[a, b, k] * sh[b, k]
             out[a, k] = acc
+
+
+@jit(parallel=True)
+def _contract_blocked(kh, sh, out):
+    """The same in blocks of 512 contiguous k (parallel over blocks, unit-stride inner loops): best for many
+    outputs (orientation-resolved closures: 2.4x faster than :func:`_contract` at 21 outputs, 2x slower at 3)."""
+    n_out, n_in, nk = kh.shape
+    block = 512
+    for ib in prange((nk + block - 1) // block):
+        lo = ib * block
+        hi = min(lo + block, nk)
+        for a in range(n_out):
+            for k in range(lo, hi):
+                out[a, k] = 0j
+            for b in range(n_in):
+                for k in range(lo, hi):
+                    out[a, k] += kh[a, b, k] * sh[b, k]
 
 
 def direct_sum(kernel, sources, spacing) -> np.ndarray:

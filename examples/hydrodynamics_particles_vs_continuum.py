@@ -62,9 +62,11 @@ def main(out: pathlib.Path, scale: float) -> None:
     a = ax[1]
     names = list(dip)
     xs = np.arange(len(names))
-    a.bar(xs - 0.18, [dip[k].anisotropy_particles for k in names], 0.36,
+    a.bar(xs - 0.27, [dip[k].anisotropy_particles for k in names], 0.27,
           yerr=[dip[k].anisotropy_particles_se for k in names], label="particles, RPY")
-    a.bar(xs + 0.18, [dip[k].anisotropy_continuum for k in names], 0.36, label="continuum, mean field")
+    a.bar(xs, [dip[k].anisotropy_continuum for k in names], 0.27, label="continuum, mean field")
+    a.bar(xs + 0.27, [dip[k].anisotropy_closures["tabulated_oriented"] for k in names], 0.27,
+          label="continuum, particles' g(r, cos)")
     a.axhline(1.0, color="k", lw=0.8)
     a.set(xticks=xs, xticklabels=names, ylabel="<z^2>/<x^2>", title="confined dipoles: shape of the cloud")
     a.legend()
@@ -83,7 +85,8 @@ def main(out: pathlib.Path, scale: float) -> None:
                                  "particles_se")},
                "confined_dipoles": {k: {"anisotropy_particles": d.anisotropy_particles,
                                         "anisotropy_particles_se": d.anisotropy_particles_se,
-                                        "anisotropy_continuum": d.anisotropy_continuum} for k, d in dip.items()},
+                                        "anisotropy_continuum": d.anisotropy_continuum,
+                                        "anisotropy_closures": d.anisotropy_closures} for k, d in dip.items()},
                "seconds": time.perf_counter() - t0}
     (out / "hydrodynamics_particles_vs_continuum.json").write_text(json.dumps(summary, indent=1))
     for d in dip.values():
