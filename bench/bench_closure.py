@@ -21,7 +21,7 @@ import pde
 
 import particles
 from closures.convolution import fft_floor
-from closures.pair import FixedOrientationPair, MonolayerPair
+from closures.pair import FixedOrientationPair
 from smolu.abp2d import ABP2D, make_grid
 
 
@@ -53,41 +53,31 @@ def main():
           flush=True)
 
     grid = make_grid((-32, 32), (-32, 32), (128, 128, 64))
-    eq = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1, closure="mean_field",
-               slip={"V2s": 1.0, "V3t": 0.5}, supersample=1)
     state = pde.ScalarField(grid, rng.random(grid.shape))
-    t0 = time.perf_counter()
-    eq.pair_fields(state.data, grid)
-    setup = time.perf_counter() - t0
-    t_pair = best(lambda: eq.pair_fields(state.data, grid))
-    conv = eq._pair.conv
-    floor = fft_floor(grid.shape[:2], conv.n_in, conv.n_out, workers=conv.workers)
-    rhs = eq.make_evolution_rate(state, None)
-    t_rhs = best(lambda: rhs(state.data))
     lin = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1).make_evolution_rate(state, None)
     t_lin = best(lambda: lin(state.data))
-    print(f"monolayer 128x128x64: pair fields {t_pair * 1e3:7.1f} ms, FFT floor ({conv.n_in} fwd + {conv.n_out} inv "
-          f"on 256^2) {floor * 1e3:6.2f} ms: {t_pair / floor:.2f}x floor; whole RHS {t_rhs * 1e3:.1f} ms vs one-body "
-          f"RHS {t_lin * 1e3:.1f} ms; setup {setup:.1f} s", flush=True)
 
+    def monolayer(label, closure, **kw):
+        eq = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1, closure=closure,
+                   slip={"V2s": 1.0, "V3t": 0.5}, supersample=1, **kw)
+        t0 = time.perf_counter()
+        eq.pair_fields(state.data, grid)
+        setup = time.perf_counter() - t0
+        t_pair = best(lambda: eq.pair_fields(state.data, grid))
+        conv = eq._pair.conv
+        floor = fft_floor(grid.shape[:2], conv.n_in, conv.n_out, workers=conv.workers)
+        rhs = eq.make_evolution_rate(state, None)
+        t_rhs = best(lambda: rhs(state.data))
+        print(f"monolayer 128x128x64{label}: pair fields {t_pair * 1e3:7.1f} ms, FFT floor ({conv.n_in} fwd + "
+              f"{conv.n_out} inv on 256^2) {floor * 1e3:6.2f} ms: {t_pair / floor:.2f}x floor; whole RHS "
+              f"{t_rhs * 1e3:.1f} ms vs one-body RHS {t_lin * 1e3:.1f} ms; setup {setup:.1f} s", flush=True)
+
+    monolayer("", "mean_field")
     from closures.registry import Tabulated
 
     r = np.linspace(0, 8, 33)
     cos = np.linspace(-1, 1, 9)
-    table = 1 + 0.5 * np.exp(-r[:, None] / 2) * cos[None, :]
-    eq = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1, slip={"V2s": 1.0, "V3t": 0.5}, supersample=1,
-               closure=Tabulated(r, table, cos=cos), angular_order=3)
-    t0 = time.perf_counter()
-    eq.pair_fields(state.data, grid)
-    setup = time.perf_counter() - t0
-    t_pair = best(lambda: eq.pair_fields(state.data, grid))
-    conv = eq._pair.conv
-    floor = fft_floor(grid.shape[:2], conv.n_in, conv.n_out, workers=conv.workers)
-    rhs = eq.make_evolution_rate(state, None)
-    t_rhs = best(lambda: rhs(state.data))
-    print(f"monolayer 128x128x64, g(r, cos): pair fields {t_pair * 1e3:7.1f} ms, FFT floor ({conv.n_in} fwd + "
-          f"{conv.n_out} inv on 256^2) {floor * 1e3:6.2f} ms: {t_pair / floor:.2f}x floor; whole RHS "
-          f"{t_rhs * 1e3:.1f} ms vs one-body RHS {t_lin * 1e3:.1f} ms; setup {setup:.1f} s", flush=True)
+    monolayer(", g(r, cos)", Tabulated(r, 1 + 0.5 * np.exp(-r[:, None] / 2) * cos[None, :], cos=cos), angular_order=3)
 
 
 if __name__ == "__main__":

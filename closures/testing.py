@@ -162,17 +162,18 @@ def predict(closure, fluid, grid, c1, *, kT: float, force_cells=None, torque_den
 
 
 def tabulated_from_ensemble(positions, orientations, fluid, *, n_particles: int, oriented: bool = False,
-                            r_edges=None, cos_edges=None, steric: str = "boltzmann"):
+                            r_edges=None, cos_edges=None, steric: str = "boltzmann", dim: int = 2):
     """The ``tabulated`` closure of an ensemble's pair correlation: g(r) or, with ``oriented``, g(r, cos) on
-    ``cos_edges`` (default 8 bins), (:func:`particles.brownian.estimators.pair_correlation`, in the plane);
-    bins without reference pairs take the isotropic g of their r (1 where that is missing too)."""
+    ``cos_edges`` (default 8 bins), (:func:`particles.brownian.estimators.pair_correlation`; ``dim = 2`` in the
+    plane, 3 in space); r bins without pairs are left out of the table (the first one with pairs extends to
+    r = 0), (r, cos) bins without reference pairs take the isotropic g of their r (1 where that is missing too)."""
     from particles.brownian.estimators import pair_correlation
 
     pos = np.asarray(positions, float)
     b = float(fluid.radius)
     r_edges = np.linspace(0.0, 8.0 * b, 33) if r_edges is None else np.asarray(r_edges, float)
     rc = 0.5 * (r_edges[1:] + r_edges[:-1])
-    g = pair_correlation(pos, r_edges, dim=2)
+    g = pair_correlation(pos, r_edges, dim=dim)
     good = np.isfinite(g)
     if not good.any():
         raise ValueError("no pairs within the r bins: cannot tabulate g")
@@ -180,7 +181,7 @@ def tabulated_from_ensemble(positions, orientations, fluid, *, n_particles: int,
         return Tabulated(np.concatenate([[0.0], rc[good]]), np.concatenate([[g[good][0]], g[good]]),
                          n_particles=n_particles, steric=steric)
     cos_edges = np.linspace(-1.0, 1.0, 9) if cos_edges is None else np.asarray(cos_edges, float)
-    g2 = pair_correlation(pos, r_edges, orientations=orientations, cos_edges=cos_edges, dim=2)
+    g2 = pair_correlation(pos, r_edges, orientations=orientations, cos_edges=cos_edges, dim=dim)
     fill = np.where(np.isfinite(g), g, 1.0)
     g2 = np.where(np.isfinite(g2), g2, fill[:, None])
     first = int(np.argmax(good))

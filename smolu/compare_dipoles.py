@@ -96,22 +96,15 @@ def compare_confined_dipoles(fluid, *, kT: float, confinement, n_particles: int,
     vals = np.array([fluid.pressure(pts, allc[k], modes=modes).reshape(th.shape).mean(axis=1) for k in pick])
     tab = {}
     if tabulated:
-        from closures.registry import Tabulated
-        from particles.brownian.estimators import pair_correlation
+        from closures.testing import tabulated_from_ensemble
 
-        r_edges = np.linspace(0.0, 6.0 * fluid.radius, 25)
-        cos_edges = np.linspace(-1.0, 1.0, 9)
-        rc, cc = 0.5 * (r_edges[1:] + r_edges[:-1]), 0.5 * (cos_edges[1:] + cos_edges[:-1])
         ori = np.broadcast_to(pz, allc.shape)
-        g = pair_correlation(allc, r_edges)
-        g2 = pair_correlation(allc, r_edges, orientations=ori, cos_edges=cos_edges)
-        g = np.where(np.isfinite(g), g, 1.0)
-        g2 = np.where(np.isfinite(g2), g2, g[:, None])
-        r_nodes = np.concatenate([[0.0], rc])
-        table2 = np.concatenate([g2[:1], g2])
-        closures = {"tabulated": Tabulated(r_nodes, np.concatenate([g[:1], g]), n_particles=n),
-                    "tabulated_oriented": Tabulated(r_nodes, table2, n_particles=n, cos=cc),
-                    "tabulated_oriented_none": Tabulated(r_nodes, table2, n_particles=n, steric="none", cos=cc)}
+        kw = dict(n_particles=n, r_edges=np.linspace(0.0, 6.0 * fluid.radius, 25),
+                  cos_edges=np.linspace(-1.0, 1.0, 9), dim=3)
+        closures = {"tabulated": tabulated_from_ensemble(allc, ori, fluid, **kw),
+                    "tabulated_oriented": tabulated_from_ensemble(allc, ori, fluid, oriented=True, **kw),
+                    "tabulated_oriented_none": tabulated_from_ensemble(allc, ori, fluid, oriented=True, steric="none",
+                                                                       **kw)}
         for name, cl in closures.items():
             eq_t = ConfinedDipoles3D(fluid, kT=kT, confinement=confinement, closure=cl,
                                      slip={"V2s": V2s} if V2s else None)
