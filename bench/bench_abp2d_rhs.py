@@ -1,4 +1,4 @@
-"""Benchmark: right-hand side of the 2D ABP Smoluchowski equation (smolu.abp2d) at 64^3 and
+"""Benchmark: right-hand side of the 2D ABP Smoluchowski equation (smolu.models.abp2d) at 64^3 and
 128 x 128 x 64 cells: the fused numba finite-volume kernel against (a) the same equation composed from
 stock py-pde operators (d_dx, d_dy, d_dz, d2_dx2, d2_dy2, d2_dz2 with numba backends, central
 differences; a cost reference, boundary handling not identical) and (b) a one-pass memory-traffic
@@ -17,7 +17,7 @@ import pde
 from numba import prange
 
 import particles
-from smolu.abp2d import ABP2D, make_grid
+from smolu.models.abp2d import ABP2D, make_grid
 
 
 @numba.njit(parallel=True, cache=True)

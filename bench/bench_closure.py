@@ -22,7 +22,7 @@ import pde
 import particles
 from closures.convolution import fft_floor
 from closures.pair import FixedOrientationPair
-from smolu.abp2d import ABP2D, make_grid
+from smolu.models.abp2d import ABP2D, make_grid
 
 
 def best(fn, reps=5):

@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 import particles
-from particles.brownian import forces as F
+from particles import fields as F
 from particles.brownian.distributed import run_ensemble_distributed
 from particles.brownian.ensemble import run_ideal_ensemble
 

@@ -1,4 +1,4 @@
-"""Benchmark: the spherical-harmonic 3D ABP equation (smolu.harmonic3d).
+"""Benchmark: the spherical-harmonic 3D ABP equation (smolu.models.harmonic3d).
 
 1. Compiled right-hand side at 32^3 cells for L = 2, 4, 6 (9, 25, 49 coefficient fields), upwind and central,
    against a one-pass memory-traffic floor (a parallel loop that reads the state once and writes the result
@@ -20,7 +20,7 @@ import numpy as np
 from numba import prange
 
 import particles
-from smolu.harmonic3d import _PARALLEL_MIN_SIZE, ABPHarmonic3D, make_grid, make_state
+from smolu.models.harmonic3d import _PARALLEL_MIN_SIZE, ABPHarmonic3D, make_grid, make_state
 
 
 @numba.njit(parallel=True, cache=True)

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 import particles
-from particles.brownian import forces as F
+from particles import fields as F
 from particles.brownian.hydro import make_hydrodynamic_integrator
 
 

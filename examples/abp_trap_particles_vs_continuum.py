@@ -2,10 +2,10 @@
 
 Physics: ``dR/dt = v0 p + mu_T F + noise``, ``F = -k R``, p rotating diffusively in the plane
 (no hydrodynamic interactions yet: the mean-field closure is its own issue). The continuum is the
-steady state of the one-body Smoluchowski equation on (x, y, theta) (smolu.abp2d, direct sparse
+steady state of the one-body Smoluchowski equation on (x, y, theta) (smolu.models.abp2d, direct sparse
 solve); the ensemble is M independent particles (particles.brownian, compiled). Both are binned on
 the same cells and compared with the ensemble's standard errors; moments are checked against the exact
-closed hierarchy (particles.brownian.exact).
+closed hierarchy (particles.exact).
 
 Run:      python examples/abp_trap_particles_vs_continuum.py [--out results] [--realizations 200000]
 Expected: about 1 minute on 2 cores; writes results/abp_trap_particles_vs_continuum.png and .txt.
@@ -24,11 +24,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import particles  # noqa: E402
-from particles.brownian import estimators, exact  # noqa: E402
-from particles.brownian import forces as F  # noqa: E402
+from particles import exact  # noqa: E402
+from particles.brownian import estimators  # noqa: E402
+from particles import fields as F  # noqa: E402
 from particles.brownian.integrators import make_ideal_integrator  # noqa: E402
-from smolu.abp2d import ABP2D, make_grid  # noqa: E402
-from smolu.compare import compare_density  # noqa: E402
+from smolu.models.abp2d import ABP2D, make_grid  # noqa: E402
+from smolu.compare.density import compare_density  # noqa: E402
 
 V0, K, KT = 2.0, 0.75, 1.0
 

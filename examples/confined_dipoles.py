@@ -3,7 +3,7 @@
 
 Spheres (b = 1, mu_T = 1, kT = 1) with orientation fixed along z (bottom-heavy limit), 2s slip V2s = -1
 (contractile) or +1 (extensile), N = 20 particles in the smooth confinement U = (k_c/2)(r - R)^2, R = 4 b,
-k_c = 2 kT/b^2; mean-field pair closure (smolu.dipoles3d.ConfinedDipoles3D):
+k_c = 2 kT/b^2; mean-field pair closure (smolu.models.dipoles3d.ConfinedDipoles3D):
 
     d_t rho = -div[(mu_T F + U[rho]) rho - D_T grad rho],   U = mu^TT * (F rho - kT grad rho) + pi^(T,2s).V^(2s) * rho.
 
@@ -26,8 +26,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import particles  # noqa: E402
-from particles.brownian.forces import SphericalConfinement  # noqa: E402
-from smolu.dipoles3d import ConfinedDipoles3D, make_confinement_grid  # noqa: E402
+from particles.fields import SphericalConfinement  # noqa: E402
+from smolu.models.dipoles3d import ConfinedDipoles3D, make_confinement_grid  # noqa: E402
 
 
 def main(argv=None):

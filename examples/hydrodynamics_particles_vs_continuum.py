@@ -3,11 +3,11 @@
 1. Passive spheres released from a trap (in the spirit of Rex & Loewen, PRL 101, 148302 (2008)): N = 10 spheres
    in a monolayer, trap weakened from k = 0.1 to 0.025 kT/b^2 at t = 0. <r^2>(t) of RPY particles
    (particles.brownian.monolayer) against the continuum without and with the mean-field closure
-   (smolu.compare_hydro.compare_trap_release) and the exact relaxation without HI.
+   (smolu.compare.hydro.compare_trap_release) and the exact relaxation without HI.
 2. The paper's confined dipoles: N = 20 spheres with orientation fixed along z, 2s slip V2s = -1 (contractile)
    and +1 (extensile), smooth spherical confinement R = 4 b, k_c = 2 kT/b^2: anisotropy <z^2>/<x^2> and the active
    pressure on the sphere |r| = 2R, RPY particles (particles.brownian.dipoles) against the mean-field continuum
-   (smolu.compare_dipoles).
+   (smolu.compare.dipoles).
 
 Units b = 1, kT = 1; mu_T = 4/3 (case 1), 1 (case 2).
 Run:      python examples/hydrodynamics_particles_vs_continuum.py [--out results] [--scale 1.0]
@@ -29,11 +29,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import particles  # noqa: E402
-from particles.brownian.forces import SphericalConfinement  # noqa: E402
-from smolu.abp2d import make_grid  # noqa: E402
-from smolu.compare_dipoles import compare_confined_dipoles  # noqa: E402
-from smolu.compare_hydro import compare_trap_release  # noqa: E402
-from smolu.dipoles3d import make_confinement_grid  # noqa: E402
+from particles.fields import SphericalConfinement  # noqa: E402
+from smolu.models.abp2d import make_grid  # noqa: E402
+from smolu.compare.dipoles import compare_confined_dipoles  # noqa: E402
+from smolu.compare.hydro import compare_trap_release  # noqa: E402
+from smolu.models.dipoles3d import make_confinement_grid  # noqa: E402
 
 
 def main(out: pathlib.Path, scale: float) -> None:

@@ -5,10 +5,10 @@ Public objects: :class:`Unbounded` (the fluid geometry with all many-body operat
 :mod:`particles.quadrature`, :mod:`particles.greens`.
 """
 
-from . import configurations, greens, harmonics, quadrature
+from . import configurations, exact, fields, greens, harmonics, quadrature
 from .errors import ConfigurationError, OverlapError
 from .modes import ACTIVE_MODES, MODES, SlipModes
 from .unbounded import Unbounded, precompile
 
-__all__ = ["Unbounded", "precompile", "SlipModes", "MODES", "ACTIVE_MODES", "ConfigurationError", "OverlapError", "configurations", "greens", "harmonics", "quadrature"]
+__all__ = ["Unbounded", "precompile", "SlipModes", "MODES", "ACTIVE_MODES", "ConfigurationError", "OverlapError", "configurations", "exact", "fields", "greens", "harmonics", "quadrature"]
 __version__ = "0.1.0"

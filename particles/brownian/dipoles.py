@@ -152,7 +152,7 @@ def make_fixed_orientation_integrator(fluid, *, kT: float, dt: float, orientatio
     Args:
         fluid: :class:`particles.Unbounded`. kT >= 0, dt > 0. orientation: the fixed p (normalised).
         v0: self-propulsion along p; V2s, V4a: uniaxial slip amplitudes (velocity units).
-        confinement: :class:`particles.brownian.forces.SphericalConfinement` with ``form="smooth"`` (or None).
+        confinement: :class:`particles.fields.SphericalConfinement` with ``form="smooth"`` (or None).
         weight: buoyant weight w >= 0 (force ``-w z_hat``). max_jump: largest displacement per step (default b).
 
     ``init(positions (N, 3) or (M, N, 3), *, realizations, seed, first=0)``; ``step(state, n_steps)``.

@@ -25,7 +25,7 @@ import numpy as np
 
 from .. import _validate as _v
 from ..modes import SlipModes
-from . import forces as _f
+from .. import fields as _f
 from .integrators import SimulationError, _first_realization
 from .noise import make_noise, mobility_operator
 

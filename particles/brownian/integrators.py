@@ -15,7 +15,7 @@ import dataclasses
 import numpy as np
 
 from .. import _validate as _v
-from . import forces as _f
+from .. import fields as _f
 from .ideal import JUMP, NAN, OK, run_ideal
 from .rng import stream_states
 
@@ -92,7 +92,7 @@ def make_ideal_integrator(fluid, *, kT: float, dt: float, vs: float = 0.0, ws: f
         fluid: geometry with ``mu_t``, ``mu_r`` and ``radius`` (e.g. :class:`particles.Unbounded`).
         kT: thermal energy >= 0 [energy]. dt: time step > 0 [time].
         vs: self-propulsion speed, ``V^A = vs p`` [length/time]; ws: self-rotation rate, ``Omega^A = ws p``.
-        fields: a :class:`~particles.brownian.forces.Field` (or a list) of supported one-body fields.
+        fields: a :class:`~particles.fields.Field` (or a list) of supported one-body fields.
         plane: unit normal of the plane of motion (monolayer / 2D), or None for 3D.
         max_jump: largest displacement per step before the run stops [length] (default: the radius).
 

@@ -126,7 +126,7 @@ def test_periodic_monolayer_single_mode():
     (M_TT real), and W_z = -Im(M_RT(q) . F) rho0 sin(q.x), exactly."""
     import particles
     from closures.pair import MonolayerPair, rpy_fourier_monolayer
-    from smolu.abp2d import make_grid
+    from smolu.models.abp2d import make_grid
 
     fluid = particles.Unbounded(radius=B, viscosity=ETA)
     n, L = 16, 20.0

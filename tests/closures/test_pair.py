@@ -9,7 +9,7 @@ import particles
 from closures.pair import FixedOrientationPair, MonolayerPair
 from particles.greens import unbounded as gu
 from particles.quadrature import sphere_quadrature
-from smolu.abp2d import make_grid
+from smolu.models.abp2d import make_grid
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (6 * np.pi))
 B = 1.0

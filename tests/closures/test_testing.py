@@ -6,7 +6,7 @@ import pytest
 import particles
 from closures.testing import evaluate_closures, measure, pair_velocities
 from particles.brownian.monolayer import make_monolayer_integrator
-from smolu.abp2d import make_grid
+from smolu.models.abp2d import make_grid
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import particles
-from particles.brownian import forces as F
+from particles import fields as F
 from particles.brownian.deterministic import integrate_deterministic
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / 6)

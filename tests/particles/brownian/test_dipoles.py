@@ -6,7 +6,7 @@ from scipy.integrate import quad
 
 import particles
 from particles.brownian.dipoles import make_fixed_orientation_integrator, slip_pair_velocity, translational_mobility
-from particles.brownian.forces import SphericalConfinement
+from particles.fields import SphericalConfinement
 from particles.greens import unbounded as gu
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (6 * np.pi))  # mu_T = 1

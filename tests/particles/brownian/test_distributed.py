@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import particles
-from particles.brownian import forces as F
+from particles import fields as F
 from particles.brownian.distributed import (chunk_bounds, chunk_checkpoint_path, product_grid,
                                             run_ensemble_distributed, sweep)
 from particles.brownian.ensemble import read_checkpoint, run_hydro_ensemble, run_ideal_ensemble

@@ -5,7 +5,7 @@ import pytest
 
 import particles
 from particles.brownian import estimators as est
-from particles.brownian import forces as F
+from particles import fields as F
 from particles.brownian.ensemble import read_checkpoint, run_hydro_ensemble, run_ideal_ensemble
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import particles
-from particles.brownian import forces as F
+from particles import fields as F
 from particles.brownian.hydro import make_hydrodynamic_integrator
 from particles.brownian.integrators import SimulationError
 

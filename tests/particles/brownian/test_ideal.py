@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import particles
-from particles.brownian import forces as F
+from particles import fields as F
 from particles.brownian.integrators import SimulationError, make_ideal_integrator
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, mu_T = 4/3
@@ -140,8 +140,8 @@ def test_bad_input_and_failures():
 
 @pytest.mark.parametrize("plane", [(0.0, 0.0, 1.0), None])
 def test_trap_fourth_moment(plane):
-    """<x^4> of a trapped ABP against the closed moment hierarchy (particles.brownian.exact)."""
-    from particles.brownian.exact import trap_moments
+    """<x^4> of a trapped ABP against the closed moment hierarchy (particles.exact)."""
+    from particles.exact import trap_moments
 
     d = 2 if plane else 3
     v0, k = 6.0, 0.9  # strongly non-Gaussian: excess kurtosis -0.49 (3D), -0.96 (2D)
@@ -162,9 +162,9 @@ def test_trap_fourth_moment(plane):
 
 def test_sedimentation_tail_2d():
     """ABPs sedimenting onto a wall in the vertical xz-plane: decay length of the exponential tail and
-    its polar order <p_z> against the exact Mathieu condition (particles.brownian.exact). Start from the
+    its polar order <p_z> against the exact Mathieu condition (particles.exact). Start from the
     predicted profile so that only fast modes have to relax."""
-    from particles.brownian.exact import sedimentation_decay
+    from particles.exact import sedimentation_decay
 
     v0, w = 2.0, 0.75
     vsed = MU_T * w
@@ -197,8 +197,8 @@ def test_sedimentation_tail_2d():
 
 def test_sedimentation_tail_3d():
     """3D ABPs sedimenting onto a wall: tail decay length and <p_z> against the exact 3D condition
-    (Legendre-Galerkin eigenvalue, particles.brownian.exact). Started from the predicted profile."""
-    from particles.brownian.exact import sedimentation_decay
+    (Legendre-Galerkin eigenvalue, particles.exact). Started from the predicted profile."""
+    from particles.exact import sedimentation_decay
 
     v0, w = 2.0, 0.75
     tail = sedimentation_decay(3, DT_, DR_, v0, MU_T * w)

@@ -1,0 +1,699 @@
+"""Study files: a TOML description of one study (physics, numerics, ensemble, output), validated before
+anything runs, and the library objects built from it.
+
+A study file has the tables ``[study]`` (``model`` = ``abp2d`` | ``height3d`` | ``trap3d`` | ``fixed3d``),
+``[physics]`` (radius b [length], viscosity eta, kT [energy], self-propulsion speed ``v0``, forces:
+``[physics.trap]``, ``force``, ``[physics.gravity]``, ``[physics.bottom_heavy]``, soft walls
+``[physics.walls]``), ``[numerics]`` (``solver`` = steady | euler | imex | adaptive, ``[numerics.grid]``,
+``dt`` or ``tolerance``, ``t_end``), ``[ensemble]`` (particle ensemble), ``[compare]``, ``[closure]``
+(``name = "ideal"``), ``[output]`` and ``[quick]`` (dotted-key overrides used by ``--quick``).
+:data:`SCHEMA` is the reference; ``smolu schema`` prints it. Every error names the dotted key
+(``physics.kT``) and the allowed range. Units are those of the caller; ``mu_T = 1/(6 pi eta b)``,
+``mu_R = 1/(8 pi eta b^3)`` come from the geometry (:class:`particles.Unbounded`), never from the file.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import json
+import math
+import pathlib
+import tomllib
+from typing import Any
+
+import numpy as np
+
+__all__ = ["StudyError", "NotAvailableError", "Study", "SCHEMA", "MODELS", "CLOSURES", "load_study", "parse_study",
+           "schema_text", "build_fluid", "build_grid", "build_equation", "build_initial", "build_particle_fields",
+           "ensemble_setup", "time_grid"]
+
+MODELS = ("abp2d", "height3d", "trap3d", "fixed3d")
+#: closures a ``[closure]`` table may name (``mean_field``: ``compare`` adds the hydrodynamic comparison of
+#: :mod:`smolu.compare.hydro`, abp2d in a trap)
+CLOSURES = ("ideal", "mean_field")
+_FUTURE_CLOSURES: tuple = ()
+_REQUIRED = object()
+_INF = math.inf
+
+
+class StudyError(ValueError):
+    """A study file that cannot run: unknown key, wrong type or unphysical value (message names the key)."""
+
+
+class NotAvailableError(RuntimeError):
+    """A feature that the study asks for is not available yet (exit code 2 in the CLI)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Key:
+    """One key of the schema: ``kind`` in float, int, bool, str, floats, ints, bools; ``length`` of arrays
+    (int or a dict by model); open/closed bounds ``gt/ge/lt/le``; ``choices``; ``models`` that use it;
+    ``default`` (a value, a dict by model, or _REQUIRED)."""
+
+    kind: str
+    doc: str
+    default: Any = None
+    gt: float | None = None
+    ge: float | None = None
+    lt: float | None = None
+    le: float | None = None
+    choices: tuple | None = None
+    length: Any = None
+    models: tuple | None = None
+
+
+def _k(kind, doc, default=None, **kw) -> Key:
+    return Key(kind, doc, default, **kw)
+
+
+_TRAP_MODELS = ("abp2d", "trap3d", "fixed3d")
+SCHEMA: dict = {
+    "study": {
+        "model": _k("str", "which Smoluchowski equation: abp2d (x, y, theta), height3d (z, cos theta), trap3d "
+                           "(r, R_hat.p), fixed3d (x, y, z, fixed p)", _REQUIRED, choices=MODELS),
+        "name": _k("str", "study name (default: the file name)"),
+        "description": _k("str", "free text", ""),
+    },
+    "physics": {
+        "radius": _k("float", "sphere radius b [length]", 1.0, gt=0, lt=_INF),
+        "viscosity": _k("float", "fluid viscosity eta [force time/length^2]", 1 / (8 * math.pi), gt=0, lt=_INF),
+        "kT": _k("float", "thermal energy [energy]", _REQUIRED, gt=0, lt=_INF),
+        "v0": _k("float", "self-propulsion speed, V^A = v0 p [length/time]", 0.0, ge=0, lt=_INF),
+        "omega": _k("float", "self-rotation rate about the plane normal [1/time]", 0.0, gt=-_INF, lt=_INF,
+                    models=("abp2d",)),
+        "torque": _k("float", "constant torque about the plane normal [force length]", 0.0, gt=-_INF, lt=_INF,
+                     models=("abp2d",)),
+        "force": _k("floats", "constant force (F_x, F_y) [force]", None, gt=-_INF, lt=_INF, length=2,
+                    models=("abp2d",)),
+        "orientation": _k("floats", "the fixed orientation p (normalised)", [0.0, 0.0, 1.0], gt=-_INF, lt=_INF,
+                          length=3, models=("fixed3d",)),
+        "trap": {
+            "stiffness": _k("float", "harmonic trap stiffness k, F = -k (r - r_0) [force/length]", _REQUIRED,
+                            gt=0, lt=_INF),
+            "centre": _k("floats", "trap centre r_0 [length] (abp2d: 2 numbers, fixed3d: 3; trap3d: origin only)",
+                         None, gt=-_INF, lt=_INF, length={"abp2d": 2, "fixed3d": 3}, models=("abp2d", "fixed3d")),
+        },
+        "gravity": {
+            "weight": _k("float", "buoyant weight w, F = -w along the height (abp2d: y, height3d/fixed3d: z) "
+                                  "[force]", _REQUIRED, gt=0, lt=_INF),
+        },
+        "bottom_heavy": {
+            "T0": _k("float", "bottom-heavy torque T = T0 p x z_hat [force length]", _REQUIRED, gt=0, lt=_INF),
+        },
+        "walls": {
+            "stiffness": _k("float", "stiffness k_w of the soft walls in y, F = k_w (low - y) below low, "
+                                     "-k_w (y - high) above high [force/length]", _REQUIRED, gt=0, lt=_INF),
+            "low": _k("float", "position of the lower soft wall [length]", _REQUIRED, gt=-_INF, lt=_INF),
+            "high": _k("float", "position of the upper soft wall [length]", _REQUIRED, gt=-_INF, lt=_INF),
+            "torque": _k("float", "aligning wall torque Gamma inside the soft walls (abp2d) [force length]", 0.0,
+                         ge=0, lt=_INF, models=("abp2d",)),
+        },
+        "slip": {
+            "V2s": _k("float", "stresslet amplitude V0^(2s) (hydrodynamic ensembles only) [length/time]", 0.0,
+                      gt=-_INF, lt=_INF),
+            "V3t": _k("float", "potential-dipole amplitude V0^(3t) (hydrodynamic ensembles only)", 0.0,
+                      gt=-_INF, lt=_INF),
+            "V3a": _k("float", "amplitude V0^(3a) (hydrodynamic ensembles only)", 0.0, gt=-_INF, lt=_INF),
+            "V3s": _k("float", "amplitude V0^(3s) (hydrodynamic ensembles only)", 0.0, gt=-_INF, lt=_INF),
+            "V4a": _k("float", "amplitude V0^(4a) (hydrodynamic ensembles only)", 0.0, gt=-_INF, lt=_INF),
+        },
+    },
+    "numerics": {
+        "solver": _k("str", "steady (direct sparse solve), euler (explicit, fixed dt, compiled), imex (implicit "
+                            "diffusion), adaptive (error-controlled Euler); time evolution: abp2d only",
+                     "steady", choices=("steady", "euler", "imex", "adaptive")),
+        "scheme": _k("str", "face interpolation: central (order 2) or upwind (order 1, positive)", "central",
+                     choices=("central", "upwind")),
+        "t_end": _k("float", "end time of a time evolution [time]", None, gt=0, lt=_INF),
+        "dt": _k("float", "time step [time] (euler: <= the explicit bound; imex: <= the advective bound; "
+                          "default: half the bound)", None, gt=0, lt=_INF),
+        "tolerance": _k("float", "error tolerance of the adaptive solver", 1e-4, gt=0, lt=1),
+        "checkpoint_every": _k("int", "checkpoint the evolving state every this many steps (default: every "
+                                      "saved frame)", None, ge=1),
+        "grid": {
+            "x": _k("floats", "x range [length]", None, gt=-_INF, lt=_INF, length=2, models=("abp2d", "fixed3d")),
+            "y": _k("floats", "y range [length]", None, gt=-_INF, lt=_INF, length=2, models=("abp2d", "fixed3d")),
+            "z": _k("floats", "height range [length]", None, gt=-_INF, lt=_INF, length=2,
+                    models=("height3d", "fixed3d")),
+            "r_max": _k("float", "outer radius of the trap grid [length]", None, gt=0, lt=_INF, models=("trap3d",)),
+            "shape": _k("ints", "cells per axis: abp2d (nx, ny, ntheta), height3d (nz, nu), trap3d (nr, nu), "
+                                "fixed3d (nx, ny, nz)", _REQUIRED, ge=3, length={"abp2d": 3, "height3d": 2,
+                                                                                 "trap3d": 2, "fixed3d": 3}),
+            "periodic": _k("bools", "periodic spatial axes (false: hard no-flux walls)",
+                           {"abp2d": [False, False], "fixed3d": [False, False, False]},
+                           length={"abp2d": 2, "fixed3d": 3}, models=("abp2d", "fixed3d")),
+        },
+        "initial": {
+            "kind": _k("str", "initial density of a time evolution: uniform or gaussian", "gaussian",
+                       choices=("uniform", "gaussian")),
+            "width": _k("float", "standard deviation of the gaussian initial density [length]", 1.0, gt=0,
+                        lt=_INF),
+        },
+    },
+    "ensemble": {
+        "realizations": _k("int", "number of independent realizations M", _REQUIRED, ge=2),
+        "particles": _k("int", "particles per realization N", 1, ge=1),
+        "steps": _k("int", "number of time steps", _REQUIRED, ge=1),
+        "dt": _k("float", "time step [time]", _REQUIRED, gt=0, lt=_INF),
+        "seed": _k("int", "root seed of the random streams", 0, ge=0),
+        "sample_every": _k("int", "record moments every this many steps (default: steps // 10)", None, ge=1),
+        "checkpoint_every": _k("int", "checkpoint every this many steps (default: sample_every)", None, ge=1),
+        "hydrodynamics": _k("bool", "full hydrodynamic interactions (run_hydro_ensemble) instead of the "
+                                    "compiled ideal path", False),
+        "noise": _k("str", "Brownian noise of the hydrodynamic path", "lanczos", choices=("cholesky", "lanczos")),
+        "start": _k("floats", "initial position of every particle [length] (default: the trap centre or the "
+                              "origin; height3d: barometric heights above the wall)", None, gt=-_INF, lt=_INF, length=3),
+        "wall_stiffness": _k("float", "stiffness of the particles' soft wall replacing the continuum's hard wall "
+                                      "at the bottom of the grid (height3d) [force/length]", 300.0, gt=0, lt=_INF,
+                             models=("height3d",)),
+    },
+    "compare": {
+        "min_counts": _k("float", "cells with fewer expected particles are left out", 25.0, ge=0, lt=_INF),
+    },
+    "closure": {
+        "name": _k("str", "pair closure of the BBGKY hierarchy (ideal: none; mean_field: compare also runs N "
+                          "particles per trap with RPY hydrodynamics against the mean-field continuum)", "ideal",
+                   choices=CLOSURES + _FUTURE_CLOSURES),
+        "n_particles": _k("int", "particles per trap N of the hydrodynamic comparison", 2, ge=2),
+        "realizations": _k("int", "realizations of the hydrodynamic ensemble", 10000, ge=2),
+        "steps": _k("int", "relaxation steps of the hydrodynamic ensemble", 2500, ge=1),
+        "dt": _k("float", "time step of the hydrodynamic ensemble [time]", 2e-3, gt=0, lt=_INF),
+        "sample_every": _k("int", "steps between the samples averaged after relaxation", 100, ge=1),
+        "samples": _k("int", "samples averaged after relaxation", 10, ge=1),
+        "seed": _k("int", "root seed of the hydrodynamic ensemble", 0, ge=0),
+    },
+    "output": {
+        "folder": _k("str", "results folder (relative to the working directory; default results/<name>)"),
+        "frames": _k("int", "frames of a time evolution saved to the field file (plus the initial one)", 10,
+                     ge=1),
+        "fields": _k("bool", "write continuum fields (fields.h5, py-pde FileStorage)", True),
+        "figures": _k("bool", "write PNG figures", True),
+        "movie": _k("bool", "write movie.mp4 of a time evolution (needs imageio-ffmpeg)", False),
+    },
+}
+_OPTIONAL_TABLES = {("physics", "trap"), ("physics", "gravity"), ("physics", "bottom_heavy"), ("physics", "walls"),
+                    ("physics", "slip"), ("ensemble",), ("compare",)}
+_KINDS = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string",
+          "floats": "an array of numbers", "ints": "an array of integers", "bools": "an array of booleans"}
+
+
+@dataclasses.dataclass
+class Study:
+    """A validated study: ``data`` (every table with defaults filled in), the TOML ``text`` it came from, its
+    ``path`` and the ``overrides`` applied (dotted key -> value)."""
+
+    data: dict
+    text: str = ""
+    path: pathlib.Path | None = None
+    overrides: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return self.data["study"]["name"]
+
+    @property
+    def model(self) -> str:
+        return self.data["study"]["model"]
+
+    def __getitem__(self, key: str):
+        return self.data[key]
+
+    def get(self, dotted: str, default=None):
+        node = self.data
+        for part in dotted.split("."):
+            if not isinstance(node, dict) or part not in node:
+                return default
+            node = node[part]
+        return node
+
+    def has(self, table: str) -> bool:
+        return self.get(table) is not None
+
+    def physics_json(self) -> str:
+        """Canonical JSON of what defines the computed numbers (study less ``output`` and ``quick``): a
+        results folder resumes only for the same value."""
+        d = {k: v for k, v in self.data.items() if k not in ("output", "quick")}
+        d["study"] = {"model": self.model}
+        d["frames"] = self.data["output"]["frames"]  # cuts a time evolution into chunks
+        return json.dumps(d, sort_keys=True)
+
+
+# ---------------------------------------------------------------------------------------------- validation
+def _suggest(name: str, options) -> str:
+    """`` (did you mean 'x'?)`` for the closest option (case-insensitive), or ''."""
+    lower = {o.lower(): o for o in options}
+    close = difflib.get_close_matches(name.lower(), list(lower), n=1)
+    return f" (did you mean {lower[close[0]]!r}?)" if close else ""
+
+
+def _fmt_range(name, key: Key) -> str:
+    lo = f"{key.gt:g} < " if key.gt is not None else (f"{key.ge:g} <= " if key.ge is not None else "")
+    hi = f" < {key.lt:g}" if key.lt is not None else (f" <= {key.le:g}" if key.le is not None else "")
+    return f"{lo}{name}{hi}".replace("-inf < ", "").replace(" < inf", "") if (lo or hi) else ""
+
+
+def _check_scalar(value, kind, key: Key, path, errors):
+    leaf = path.rsplit(".", 1)[-1]
+    if kind == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            errors.append(f"{path} must be {_KINDS['float']}, got {value!r}")
+            return None
+        value = float(value)
+        if math.isnan(value):
+            errors.append(f"{path} must not be NaN")
+            return None
+    elif kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            errors.append(f"{path} must be {_KINDS['int']}, got {value!r}")
+            return None
+    elif kind == "bool":
+        if not isinstance(value, bool):
+            errors.append(f"{path} must be {_KINDS['bool']}, got {value!r}")
+            return None
+        return value
+    elif kind == "str":
+        if not isinstance(value, str):
+            errors.append(f"{path} must be {_KINDS['str']}, got {value!r}")
+            return None
+        if key.choices is not None and value not in key.choices:
+            hint = _suggest(value, key.choices)
+            errors.append(f"{path} = {value!r} is not allowed: choose one of {', '.join(key.choices)}{hint}")
+            return None
+        return value
+    bad = ((key.gt is not None and not value > key.gt) or (key.ge is not None and not value >= key.ge)
+           or (key.lt is not None and not value < key.lt) or (key.le is not None and not value <= key.le))
+    if bad or (kind == "float" and math.isinf(value) and (key.lt == _INF or key.gt == -_INF)):
+        errors.append(f"{path} = {value!r} is out of range: allowed {_fmt_range(leaf, key)}")
+        return None
+    return value
+
+
+def _check(value, key: Key, path: str, model: str | None, errors: list):
+    if key.kind in ("floats", "ints", "bools"):
+        if not isinstance(value, list):
+            errors.append(f"{path} must be {_KINDS[key.kind]}, got {value!r}")
+            return None
+        length = key.length.get(model) if isinstance(key.length, dict) else key.length
+        if length is not None and len(value) != length:
+            errors.append(f"{path} must have {length} entries{f' for model {model!r}' if model else ''}, "
+                          f"got {len(value)}")
+            return None
+        out = [_check_scalar(v, key.kind[:-1], key, f"{path}[{i}]", errors) for i, v in enumerate(value)]
+        return None if any(o is None for o in out) else out
+    return _check_scalar(value, key.kind, key, path, errors)
+
+
+def _walk(schema: dict, raw: dict, path: str, model: str | None, errors: list) -> dict:
+    out = {}
+    for name in raw:
+        if name not in schema:
+            here = f"{path}.{name}" if path else name
+            hint = _suggest(name, schema)
+            where = f"[{path}]" if path else "the top level"
+            errors.append(f"unknown key {here}{hint}; valid keys in {where}: {', '.join(schema)}")
+    for name, spec in schema.items():
+        here = f"{path}.{name}" if path else name
+        if isinstance(spec, dict):
+            sub = raw.get(name)
+            if sub is None:
+                table = tuple(here.split("."))
+                out[name] = None if table in _OPTIONAL_TABLES else _walk(spec, {}, here, model, errors)
+            elif not isinstance(sub, dict):
+                errors.append(f"{here} must be a table ([{here}]), got {sub!r}")
+            else:
+                out[name] = _walk(spec, sub, here, model, errors)
+            continue
+        if name in raw:
+            if spec.models is not None and model is not None and model not in spec.models:
+                errors.append(f"{here} is not used by model {model!r} (only by {', '.join(spec.models)})")
+                continue
+            out[name] = _check(raw[name], spec, here, model, errors)
+        else:
+            default = spec.default
+            if isinstance(default, dict):
+                default = default.get(model)
+            if default is _REQUIRED:
+                errors.append(f"missing key {here} ({spec.doc})")
+                default = None
+            elif spec.models is not None and model is not None and model not in spec.models:
+                default = None
+            out[name] = copy.deepcopy(default)
+    return out
+
+
+def _model_rules(d: dict, errors: list) -> None:
+    """Cross-key rules: which forces and grids each model understands, and the solver constraints."""
+    model = d["study"]["model"]
+    ph, nu, grid = d["physics"], d["numerics"], d["numerics"]["grid"]
+    allowed = {"abp2d": {"trap", "gravity", "walls"}, "height3d": {"gravity", "bottom_heavy"},
+               "trap3d": {"trap"}, "fixed3d": {"trap", "gravity"}}[model]
+    for table in ("trap", "gravity", "bottom_heavy", "walls"):
+        if ph.get(table) is not None and table not in allowed:
+            errors.append(f"[physics.{table}] is not part of model {model!r} (it understands: "
+                          f"{', '.join(sorted(allowed)) or 'none'})")
+    if model == "trap3d" and ph.get("trap") is None:
+        errors.append("model 'trap3d' needs [physics.trap] (stiffness > 0)")
+    need = {"abp2d": ("x", "y"), "height3d": ("z",), "trap3d": ("r_max",), "fixed3d": ("x", "y", "z")}[model]
+    for key in need:
+        if key in grid and grid[key] is None:
+            errors.append(f"missing key numerics.grid.{key} (needed by model {model!r})")
+    for key in ("x", "y", "z"):
+        rng = grid.get(key)
+        if rng is not None and not rng[0] < rng[1]:
+            errors.append(f"numerics.grid.{key} = {rng} must be increasing: {key}[0] < {key}[1]")
+    walls = ph.get("walls")
+    if walls is not None and model == "abp2d":
+        if walls["low"] is not None and walls["high"] is not None and not walls["low"] < walls["high"]:
+            errors.append(f"physics.walls.low = {walls['low']} must be < physics.walls.high = {walls['high']}")
+    if model == "abp2d" and ph.get("trap") is not None and grid.get("periodic") and any(grid["periodic"]):
+        errors.append("a harmonic trap needs hard walls: numerics.grid.periodic must be [false, false]")
+    if model == "fixed3d" and ph.get("orientation") is not None and not any(ph["orientation"]):
+        errors.append("physics.orientation must be a non-zero vector")
+    if nu["solver"] != "steady":
+        if model != "abp2d":
+            errors.append(f"numerics.solver = {nu['solver']!r} is available for model 'abp2d' only; model "
+                          f"{model!r} has the direct steady solver (solver = \"steady\")")
+        if nu["t_end"] is None:
+            errors.append(f"missing key numerics.t_end (end time of the {nu['solver']} evolution, > 0)")
+    slip = ph.get("slip")
+    ens = d.get("ensemble")
+    if slip is not None and any(slip.values()) and not (ens is not None and ens.get("hydrodynamics")):
+        errors.append("[physics.slip] modes act only through hydrodynamic interactions: set "
+                      "ensemble.hydrodynamics = true or remove them")
+
+
+def validate(raw: dict, *, name: str | None = None) -> dict:
+    """Check a parsed study dict against :data:`SCHEMA` and the model rules; return it with defaults.
+
+    Raises:
+        StudyError: listing every problem, each naming its dotted key and the allowed values.
+    """
+    errors: list[str] = []
+    if not isinstance(raw, dict):
+        raise StudyError("a study must be a TOML table")
+    raw = dict(raw)
+    quick = raw.pop("quick", None)
+    model = raw.get("study", {}).get("model") if isinstance(raw.get("study"), dict) else None
+    model = model if model in MODELS else None
+    data = _walk(SCHEMA, raw, "", model, errors)
+    if quick is not None and not isinstance(quick, dict):
+        errors.append(f"[quick] must be a table of dotted keys, got {quick!r}")
+    if not errors:
+        if data["study"]["name"] is None:
+            data["study"]["name"] = name or data["study"]["model"]
+        _model_rules(data, errors)
+    if errors:
+        raise StudyError("; ".join(errors))
+    data["quick"] = quick or {}
+    return data
+
+
+def _set_dotted(raw: dict, dotted: str, value) -> None:
+    parts = dotted.split(".")
+    node = raw
+    for p in parts[:-1]:
+        nxt = node.setdefault(p, {})
+        if not isinstance(nxt, dict):
+            raise StudyError(f"cannot set {dotted}: {p} is not a table")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def parse_value(text: str):
+    """A command-line override value in TOML syntax (``2``, ``1e-3``, ``[24, 24, 12]``, ``true``); anything
+    that is not TOML is taken as a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse_study(text: str, *, name: str | None = None, path=None, overrides: dict | None = None,
+                quick: bool = False) -> Study:
+    """Parse and validate TOML ``text``; ``quick`` applies the file's ``[quick]`` overrides first, then
+    ``overrides`` (dotted key -> value) are applied."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        where = f"{path}: " if path else ""
+        raise StudyError(f"{where}not valid TOML: {e}") from None
+    applied = {}
+    if quick:
+        q = raw.get("quick", {})
+        if not isinstance(q, dict):
+            raise StudyError(f"[quick] must be a table of dotted keys, got {q!r}")
+        applied.update(q)
+    applied.update(overrides or {})
+    for k, v in applied.items():
+        _set_dotted(raw, k, v)
+    data = validate(raw, name=name)
+    for k in data["quick"]:  # the quick table must name real keys even when it is not applied
+        node = SCHEMA
+        for part in k.split("."):
+            node = node.get(part) if isinstance(node, dict) else None
+        if not isinstance(node, Key):
+            raise StudyError(f"[quick] key {k!r} does not name a key of the study (e.g. \"ensemble.realizations\")")
+    return Study(data, text, None if path is None else pathlib.Path(path), applied)
+
+
+def load_study(path, *, overrides: dict | None = None, quick: bool = False) -> Study:
+    """Read, parse and validate a study file (``name`` defaults to the file name without ``.toml``)."""
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise StudyError(f"study file {p} does not exist")
+    try:
+        text = p.read_text()
+    except UnicodeDecodeError:
+        raise StudyError(f"study file {p} is not a text file") from None
+    try:
+        return parse_study(text, name=p.stem, path=p, overrides=overrides, quick=quick)
+    except StudyError as e:
+        raise StudyError(f"{p.name}: {e}") from None
+
+
+def schema_text() -> str:
+    """Every key with its type, default, allowed range and meaning (for ``smolu schema``)."""
+    lines = []
+
+    def rec(spec, path):
+        keys = [(k, v) for k, v in spec.items() if not isinstance(v, dict)]
+        if keys:
+            lines.append(f"[{path}]")
+        for k, v in keys:
+            rng = _fmt_range(k, v) or (f"one of {', '.join(v.choices)}" if v.choices else "")
+            default = "required" if v.default is _REQUIRED else f"default {json.dumps(v.default)}"
+            models = f" (models: {', '.join(v.models)})" if v.models else ""
+            lines.append(f"  {k} ({v.kind}; {default}{'; ' + rng if rng else ''}){models}: {v.doc}")
+        for k, v in spec.items():
+            if isinstance(v, dict):
+                rec(v, f"{path}.{k}" if path else k)
+
+    rec(SCHEMA, "")
+    lines.append("[quick]\n  dotted keys (\"ensemble.realizations\" = 2000) applied by --quick")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------- builders
+def build_fluid(study: Study):
+    """The geometry: :class:`particles.Unbounded` (radius, viscosity)."""
+    import particles
+
+    return particles.Unbounded(radius=study["physics"]["radius"], viscosity=study["physics"]["viscosity"])
+
+
+def _trap(study):
+    t = study["physics"]["trap"]
+    if t is None:
+        return 0.0, None
+    return t["stiffness"], t["centre"]
+
+
+def build_grid(study: Study):
+    """The py-pde grid of the model (:func:`smolu.make_grid`, :func:`smolu.make_height_grid`, ...)."""
+    import pde
+
+    from ..models.abp2d import make_grid
+    from ..models.height3d import make_height_grid
+    from ..models.trap3d import make_trap_grid
+
+    g = study["numerics"]["grid"]
+    m = study.model
+    if m == "abp2d":
+        return make_grid(g["x"], g["y"], g["shape"], periodic=g["periodic"])
+    if m == "height3d":
+        return make_height_grid(g["z"], g["shape"])
+    if m == "trap3d":
+        return make_trap_grid(g["r_max"], g["shape"])
+    return pde.CartesianGrid([tuple(g["x"]), tuple(g["y"]), tuple(g["z"])], list(g["shape"]),
+                             periodic=list(g["periodic"]))
+
+
+def build_equation(study: Study):
+    """The PDE object of the model (:class:`smolu.ABP2D`, ...), its errors re-raised with the study keys."""
+    from ..models.abp2d import ABP2D
+    from ..models.fixed3d import ABPFixed3D
+    from ..models.height3d import ABPHeight3D
+    from ..models.trap3d import ABPTrap3D
+
+    ph = study["physics"]
+    fluid = build_fluid(study)
+    k, centre = _trap(study)
+    weight = ph["gravity"]["weight"] if ph["gravity"] else 0.0
+    scheme = study["numerics"]["scheme"]
+    m = study.model
+    try:
+        if m == "abp2d":
+            force = np.array(ph["force"] or [0.0, 0.0], float)
+            force[1] -= weight  # y is the height
+            w = ph["walls"]
+            return ABP2D(fluid, kT=ph["kT"], v0=ph["v0"], omega=ph["omega"], trap_stiffness=k,
+                         trap_centre=tuple(centre or (0.0, 0.0)), force=tuple(force), torque=ph["torque"],
+                         scheme=scheme, wall_stiffness=w["stiffness"] if w else 0.0,
+                         walls=(w["low"], w["high"]) if w else None, wall_torque=w["torque"] if w else 0.0)
+        if m == "height3d":
+            t0 = ph["bottom_heavy"]["T0"] if ph["bottom_heavy"] else 0.0
+            return ABPHeight3D(fluid, kT=ph["kT"], v0=ph["v0"], weight=weight, T0=t0, scheme=scheme)
+        if m == "trap3d":
+            return ABPTrap3D(fluid, kT=ph["kT"], v0=ph["v0"], trap_stiffness=k, scheme=scheme)
+        return ABPFixed3D(fluid, kT=ph["kT"], v0=ph["v0"], orientation=tuple(ph["orientation"]), trap_stiffness=k,
+                          trap_centre=tuple(centre or (0.0, 0.0, 0.0)), weight=weight, scheme=scheme)
+    except ValueError as e:
+        raise StudyError(f"[physics] of model {m!r}: {e}") from None
+
+
+def time_grid(study: Study, equation, grid) -> dict:
+    """Steps of a time evolution: ``frames`` saved frames, ``steps_per_frame`` solver steps of ``dt`` each
+    (``dt`` shortened so that frames * steps_per_frame * dt = t_end), ``checkpoint_every`` steps.
+
+    The explicit bound (euler: :meth:`ABP2D.stable_dt`, imex: :meth:`ABP2D.advection_dt`) is checked here,
+    before anything runs. The adaptive solver takes one step per frame (its own substeps inside)."""
+    nu = study["numerics"]
+    solver, t_end = nu["solver"], nu["t_end"]
+    frames = study["output"]["frames"]
+    if solver == "adaptive":
+        return dict(frames=frames, steps_per_frame=1, dt=t_end / frames, checkpoint_every=1,
+                    total=frames)
+    bound = equation.stable_dt(grid) if solver == "euler" else equation.advection_dt(grid)
+    what = "explicit stability bound" if solver == "euler" else "advective stability bound of the IMEX step"
+    dt = nu["dt"] if nu["dt"] is not None else 0.5 * bound
+    if dt > bound:
+        raise StudyError(f"numerics.dt = {dt:g} exceeds the {what} of this grid and PDE: allowed "
+                         f"0 < dt <= {bound:.4g}")
+    per = max(1, int(math.ceil(t_end / frames / dt - 1e-9)))
+    total = per * frames
+    every = nu["checkpoint_every"] or per
+    return dict(frames=frames, steps_per_frame=per, dt=t_end / total, checkpoint_every=every, total=total)
+
+
+def build_initial(study: Study, grid):
+    """Initial density (unit mass) of a time evolution: uniform, or a gaussian of ``width`` about the trap
+    centre (or the grid centre), uniform in theta."""
+    import pde
+
+    ini = study["numerics"]["initial"]
+    if ini["kind"] == "uniform":
+        data = np.ones(grid.shape)
+    else:
+        _, centre = _trap(study)
+        c = centre if centre is not None else [0.5 * (lo + hi) for lo, hi in grid.axes_bounds[:2]]
+        x, y, _ = np.meshgrid(*grid.axes_coords, indexing="ij")
+        data = np.exp(-((x - c[0]) ** 2 + (y - c[1]) ** 2) / (2 * ini["width"] ** 2))
+    data /= data.sum() * float(np.prod(grid.discretization))
+    return pde.ScalarField(grid, data)
+
+
+def build_particle_fields(study: Study):
+    """The body forces of the particle ensemble (:mod:`particles.fields`) and the plane of motion
+    (normal vector or None for 3D). The continuum's hard walls become stiff soft walls for the particles."""
+    from particles import fields as F
+
+    ph = study["physics"]
+    m = study.model
+    k, centre = _trap(study)
+    parts = []
+    if m == "abp2d":
+        if ph["walls"] is not None:
+            raise NotAvailableError("particle ensembles of model 'abp2d' with soft walls in y are not available "
+                                    "yet (the compiled path has one wall along z)")
+        if ph["gravity"] is not None:
+            raise NotAvailableError("particle ensembles of 2D sedimentation (model 'abp2d' with gravity) are not "
+                                    "available yet; use model 'height3d'")
+        if any(study["numerics"]["grid"]["periodic"]):
+            raise NotAvailableError("particle ensembles on periodic abp2d grids are not available yet")
+        if k:
+            parts.append(F.HarmonicTraps(k, [*(centre or (0.0, 0.0)), 0.0]))
+        if ph["force"] is not None and any(ph["force"]):
+            parts.append(F.ConstantForce([*ph["force"], 0.0]))
+        # self-rotation omega about the plane normal is the torque omega/mu_R (ws p would turn p about itself)
+        tz = ph["torque"] + ph["omega"] / build_fluid(study).mu_r
+        if tz:
+            parts.append(F.ConstantTorque([0.0, 0.0, tz]))
+        plane = (0.0, 0.0, 1.0)
+    elif m == "height3d":
+        if ph["gravity"] is not None:
+            parts.append(F.Gravity(ph["gravity"]["weight"]))
+        if ph["bottom_heavy"] is not None:
+            parts.append(F.BottomHeavy(ph["bottom_heavy"]["T0"]))
+        parts.append(F.HarmonicWall(study["ensemble"]["wall_stiffness"], height=study["numerics"]["grid"]["z"][0]))
+        plane = None
+    elif m == "trap3d":
+        parts.append(F.HarmonicTraps(k))
+        plane = None
+    else:
+        raise NotAvailableError("particle ensembles of model 'fixed3d' are not available (the orientation is "
+                                "held fixed only in the continuum limit T0 -> inf)")
+    fields = None
+    for p in parts:
+        fields = p if fields is None else fields + p
+    return fields, plane
+
+
+def ensemble_setup(study: Study) -> dict:
+    """Keyword arguments of :func:`particles.brownian.run_ideal_ensemble` / ``run_hydro_ensemble`` (less
+    ``n_steps``, checkpoint and sampling), with the initial positions and orientations (random, in the plane
+    for 2D, drawn from ``ensemble.seed``)."""
+    ens = study["ensemble"]
+    if ens is None:
+        raise StudyError("the study has no [ensemble] table (realizations, steps, dt)")
+    fields, plane = build_particle_fields(study)
+    ph = study["physics"]
+    n = ens["particles"]
+    start = ens["start"]
+    rng = np.random.default_rng(np.random.SeedSequence([ens["seed"], 7]))
+    m = ens["realizations"]
+    heights = None
+    if start is None:
+        _, centre = _trap(study)
+        if study.model == "height3d":
+            # heights drawn from the barometric law of the effective diffusivity D_T + v0^2/(6 D_R) (close to
+            # the steady profile, so that the slow filling of the tail is not part of the run)
+            fluid = build_fluid(study)
+            v_s = fluid.mu_t * (ph["gravity"]["weight"] if ph["gravity"] else 0.0)
+            d_eff = ph["kT"] * fluid.mu_t + ph["v0"] ** 2 / (6 * ph["kT"] * fluid.mu_r)
+            z0 = study["numerics"]["grid"]["z"][0]
+            start = [0.0, 0.0, z0 + ph["radius"]]
+            if v_s > 0:
+                heights = z0 + rng.exponential(d_eff / v_s, size=(m, n))
+        else:
+            start = [*(centre or (0.0, 0.0)), 0.0][:3] if study.model == "abp2d" else [0.0, 0.0, 0.0]
+    if plane is not None:
+        th = rng.uniform(0, 2 * np.pi, size=(m, n))
+        ori = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], -1)
+    else:
+        v = rng.normal(size=(m, n, 3))
+        ori = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    pos = np.broadcast_to(np.asarray(start, float), (m, n, 3)).copy()
+    if heights is not None:
+        pos[..., 2] = heights
+    if n > 1 and ens["hydrodynamics"]:
+        pos = pos + 4 * ph["radius"] * np.arange(n)[None, :, None] * np.array([1.0, 0, 0])
+    kw = dict(fluid=build_fluid(study), positions=pos, orientations=ori, realizations=m, kT=ph["kT"],
+              dt=ens["dt"], seed=ens["seed"], fields=fields, plane=plane)
+    if ens["hydrodynamics"]:
+        slip = {"vs": ph["v0"], **{k: v for k, v in (ph["slip"] or {}).items() if v}}
+        kw.update(slip=slip, noise=ens["noise"])
+    else:
+        kw.update(vs=ph["v0"])
+    return kw

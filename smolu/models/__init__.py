@@ -1,0 +1,1 @@
+"""Continuum models of the one-body Smoluchowski equation, one module each (see :mod:`smolu.models.base`)."""

@@ -1,0 +1,626 @@
+"""One-body Smoluchowski equation of 2D active Brownian particles on a py-pde grid (x, y, theta).
+
+The L11 part of eq. `one-particle-density` for spheres moving in a plane with orientation
+``p = (cos theta, sin theta)``:
+
+.. math::
+    \\partial_t c = -\\nabla \\cdot [(v_0 p + \\mu_T F) c - D_T \\nabla c]
+                    - \\partial_\\theta [(\\omega + \\mu_R T) c - D_R \\partial_\\theta c],
+
+``D_T = kT mu_T``, ``D_R = kT mu_R`` with the one-body mobilities of the geometry (``particles``),
+``F = -k (r - r_0) + F_0`` (harmonic trap plus constant force) plus optional soft walls in y
+(``k_w (y_low - y)`` below ``y_low``, ``-k_w (y - y_high)`` above ``y_high``), ``T`` a constant torque, ``omega`` the
+self-rotation rate. theta is periodic; x and y are periodic or closed by no-flux walls.
+
+Discretisation: conservative finite volumes on the cells of the grid. Face fluxes
+``Phi = u c_face - D (c_R - c_L)/h`` with the face velocity evaluated exactly at the face, ``c_face`` by
+first-order upwinding (``scheme="upwind"``, positivity-preserving, order 1) or the face average
+(``scheme="central"``, order 2, for cell Peclet numbers |u| h/(2D) < 1); no-flux walls have zero
+face flux. The total mass changes only by round-off. The operator is linear: it is assembled once as a
+sparse matrix (the numpy reference and the direct steady-state solver) and evaluated by a fused numba
+kernel (the compiled right-hand side used by py-pde's solvers).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pde
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numba import prange
+from numba.extending import overload
+
+from particles._jit import jit
+
+from ..numerics.fv import AndersonMixer, LinearFV, flux_matrix, steady_state
+
+__all__ = ["ABP2D", "make_grid"]
+
+
+def make_grid(x_bounds, y_bounds, shape, periodic=(False, False)) -> pde.CartesianGrid:
+    """Grid over (x, y, theta in [0, 2 pi)); ``shape = (nx, ny, ntheta)``; theta is always periodic."""
+    if len(shape) != 3 or min(shape) < 3:
+        raise ValueError(f"shape must be (nx, ny, ntheta) with every entry >= 3, got {shape}")
+    return pde.CartesianGrid([tuple(x_bounds), tuple(y_bounds), (0.0, 2 * np.pi)], list(shape),
+                             periodic=[bool(periodic[0]), bool(periodic[1]), True])
+
+
+def _soft_wall_force(y, stiffness, walls):
+    """``k_w (y_lo - y)`` below ``y_lo`` and ``-k_w (y - y_hi)`` above ``y_hi`` (zero between)."""
+    if stiffness == 0 or walls is None:
+        return np.zeros_like(y)
+    lo, hi = walls
+    return stiffness * (np.clip(lo - y, 0.0, None) - np.clip(y - hi, 0.0, None))
+
+
+def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque, wall_k=0.0, walls=None, wall_torque=0.0):
+    """Face-normal velocities along x (nx+1, ny, nt), y (nx, ny+1, nt), theta (nx, ny, nt+1), and their
+    separable parts ``(ax (nx+1,), ay (ny+1,), ex (nt,), ey (nt,), ut)`` used by the compiled kernel."""
+    (x0, _), (y0, _), _ = grid.axes_bounds
+    nx, ny, nt = grid.shape
+    hx, hy, _ = grid.discretization
+    tc = grid.axes_coords[2]
+    xf = x0 + hx * np.arange(nx + 1)
+    yf = y0 + hy * np.arange(ny + 1)
+    ax = mu_t * (force[0] - k * (xf - centre[0]))
+    ay = mu_t * (force[1] - k * (yf - centre[1]) + _soft_wall_force(yf, wall_k, walls))
+    ex, ey = v0 * np.cos(tc), v0 * np.sin(tc)
+    ux = np.broadcast_to(ex[None, None, :] + ax[:, None, None], (nx + 1, ny, nt)).copy()
+    uy = np.broadcast_to(ey[None, None, :] + ay[None, :, None], (nx, ny + 1, nt)).copy()
+    # angular velocity at the theta faces, (ny, nt + 1): constant part plus the aligning wall torque
+    # T = -Gamma n(y) sin(theta) cos(theta), n(y) = 1 inside the soft walls (turns p parallel to them)
+    tf = grid.discretization[2] * np.arange(nt + 1)
+    yc = grid.axes_coords[1]
+    inside = (_soft_wall_force(yc, 1.0, walls) != 0).astype(float) if walls is not None else np.zeros(ny)
+    wt = omega + mu_r * (torque - wall_torque * inside[:, None] * np.sin(tf)[None, :] * np.cos(tf)[None, :])
+    ut = np.broadcast_to(wt[None, :, :], (nx, ny, nt + 1)).copy()
+    return (ux, uy, ut), (ax, ay, ex, ey, np.ascontiguousarray(wt))
+
+
+def _to_faces(field, axis, periodic):
+    """Cell field (nx, ny) -> face values along ``axis`` (n+1 faces): neighbour averages; boundary faces
+    average across the wrap (periodic) or copy the edge cell (walls: their flux is zero anyway)."""
+    f = np.moveaxis(np.asarray(field, float), axis, 0)
+    out = np.empty((f.shape[0] + 1,) + f.shape[1:])
+    out[1:-1] = 0.5 * (f[1:] + f[:-1])
+    edge = 0.5 * (f[0] + f[-1]) if periodic else None
+    out[0] = edge if periodic else f[0]
+    out[-1] = edge if periodic else f[-1]
+    return np.ascontiguousarray(np.moveaxis(out, 0, axis))
+
+
+@jit(inline="always")
+def _flux(u, cl, cr, d, h, central):
+    """Face flux ``u c_face - D (c_R - c_L)/h`` (branch-free upwinding)."""
+    if central:
+        a = 0.5 * u * (cl + cr)
+    else:
+        a = max(u, 0.0) * cl + min(u, 0.0) * cr
+    return a - d * (cr - cl) / h
+
+
+def _cell_part(b, i, j):
+    """The theta-independent part of a pair field at (i, j): ``b[i, j]`` (2D), 0 for a theta-resolved (3D) one."""
+
+
+def _theta_part(b, i, j, k):
+    """The theta-resolved part of a pair field: 0 for a 2D one, ``b[i, j, k]`` for a 3D one."""
+
+
+@overload(_cell_part, inline="always")
+def _cell_part_impl(b, i, j):
+    if b.ndim == 2:
+        return lambda b, i, j: b[i, j]
+    return lambda b, i, j: 0.0
+
+
+@overload(_theta_part, inline="always")
+def _theta_part_impl(b, i, j, k):
+    if b.ndim == 2:
+        return lambda b, i, j, k: 0.0
+    return lambda b, i, j, k: b[i, j, k]
+
+
+@jit(parallel=True)  # default flags: the same bits compiled fresh or cached (resume == uninterrupted)
+def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out):
+    """Net face fluxes per cell, each y and theta face flux evaluated once (carried along j and k).
+
+    Face velocities: x faces ``sx[i, j] ex[k] + ax[i] + bx`` (``ax`` = mu_T F_x at the face,
+    ``ex`` = v0 cos theta_k, ``sx`` a speed factor (nx+1, ny) and ``bx`` a pair velocity, ``bx[i, j]``
+    (nx+1, ny) or, for orientation-resolved closures, ``bx[i, j, k]`` (nx+1, ny, nt)), y faces
+    ``sy[i, j] ey[k] + ay[j] + by`` ((nx, ny+1), by likewise), theta faces ``ut[j, k] + bw`` (``bw[i, j]`` or
+    ``bw[i, j, k]`` at the low theta face of cell k). The two layouts compile to two specialisations (the 2D one
+    keeps the pair fields out of the inner loop). Walls: factor 0 on the boundary faces; periodic: wrap."""
+    nx, ny, nt = c.shape
+    for i in prange(nx):
+        il = i - 1 if i > 0 else nx - 1
+        ir = i + 1 if i < nx - 1 else 0
+        wl = 1.0 if (i > 0 or px) else 0.0
+        wr = 1.0 if (i < nx - 1 or px) else 0.0
+        ylow = np.empty(nt)  # y flux through the low face of cell (i, j, k)
+        j0 = ny - 1
+        v0 = 1.0 if py else 0.0
+        for k in range(nt):
+            u = sy[i, 0] * ey[k] + ay[0] + _cell_part(by, i, 0) + _theta_part(by, i, 0, k)
+            ylow[k] = v0 * _flux(u, c[i, j0, k], c[i, 0, k], dt_, hy, central)
+        for j in range(ny):
+            jr = j + 1 if j < ny - 1 else 0
+            vr = 1.0 if (j < ny - 1 or py) else 0.0
+            sxl, sxr = sx[i, j], sx[i + 1, j]
+            uxl, uxr = ax[i] + _cell_part(bx, i, j), ax[i + 1] + _cell_part(bx, i + 1, j)
+            syr, uyr = sy[i, j + 1], ay[j + 1] + _cell_part(by, i, j + 1)
+            w = _cell_part(bw, i, j)
+            tlow = _flux(ut[j, 0] + w + _theta_part(bw, i, j, 0), c[i, j, nt - 1], c[i, j, 0], dr_, ht, central)
+            for k in range(nt):
+                kr = k + 1 if k < nt - 1 else 0
+                ci = c[i, j, k]
+                fxr = wr * _flux(sxr * ex[k] + uxr + _theta_part(bx, i + 1, j, k), ci, c[ir, j, k], dt_, hx, central)
+                fxl = wl * _flux(sxl * ex[k] + uxl + _theta_part(bx, i, j, k), c[il, j, k], ci, dt_, hx, central)
+                fyr = vr * _flux(syr * ey[k] + uyr + _theta_part(by, i, j + 1, k), ci, c[i, jr, k], dt_, hy, central)
+                ftr = _flux(ut[j, k + 1] + w + _theta_part(bw, i, j, kr), ci, c[i, j, kr], dr_, ht, central)
+                out[i, j, k] = -(fxr - fxl) / hx - (fyr - ylow[k]) / hy - (ftr - tlow) / ht
+                ylow[k] = fyr
+                tlow = ftr
+
+
+class ABP2D(LinearFV, pde.PDEBase):
+    """2D active Brownian particles, ``c(x, y, theta, t)`` (module docstring for the equation).
+
+    Args:
+        fluid: geometry with ``mu_t``, ``mu_r`` (e.g. :class:`particles.Unbounded`).
+        kT: thermal energy > 0. v0: self-propulsion speed. omega: self-rotation rate.
+        trap_stiffness: k >= 0 of the harmonic trap about ``trap_centre``; force: constant (F_x, F_y);
+        torque: constant torque about z.
+        scheme: ``"upwind"`` or ``"central"`` (see module docstring).
+        closure: the two-body term (:mod:`closures.registry` name or instance; None = one-body equation);
+        slip: the neighbours' slip amplitudes (:data:`closures.pair.SLIP_KEYS`); supersample: sub-points per
+        axis of the cell-averaged kernels; angular_order: harmonics of an orientation-resolved g kept
+        (:class:`closures.pair.MonolayerPair`).
+    """
+
+    check_implementation = False  # compared explicitly in the tests
+
+    def __init__(self, fluid, *, kT: float, v0: float = 0.0, omega: float = 0.0, trap_stiffness: float = 0.0,
+                 trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, scheme: str = "upwind",
+                 wall_stiffness: float = 0.0, walls=None, wall_torque: float = 0.0, closure=None, slip=None,
+                 supersample: int = 2, angular_order: int = 3):
+        super().__init__()
+        from closures import registry
+
+        # the two-body term (closures): None / "ideal" = one-body equation only (linear)
+        self.closure = None if closure is None else registry.get(closure)
+        if self.closure is not None and self.closure.name == "ideal":
+            self.closure = None
+        if slip and (self.closure is None or not self.closure.hydrodynamic):
+            raise ValueError("slip amplitudes of the neighbours need a hydrodynamic closure "
+                             "(closure='mean_field', 'excluded_volume' or 'tabulated')")
+        self.slip = dict(slip or {})
+        self.supersample = int(supersample)
+        self.angular_order = angular_order
+        self.fluid = fluid
+        if wall_torque and not wall_stiffness:
+            raise ValueError("wall_torque acts inside soft walls: give wall_stiffness > 0 and walls=(y_low, y_high)")
+        self.wall_torque = float(wall_torque)
+        if wall_stiffness < 0:
+            raise ValueError(f"wall_stiffness must be >= 0, got {wall_stiffness!r}")
+        if wall_stiffness > 0 and (walls is None or len(walls) != 2 or not walls[0] < walls[1]):
+            raise ValueError(f"soft walls need walls=(y_low, y_high) with y_low < y_high, got {walls!r}")
+        self.wall_k = float(wall_stiffness)
+        self.walls = None if walls is None else (float(walls[0]), float(walls[1]))
+        kT = float(kT)
+        if not np.isfinite(kT) or kT <= 0:
+            raise ValueError(f"kT must be a positive finite number, got {kT!r}")
+        if scheme not in ("upwind", "central"):
+            raise ValueError(f"scheme must be 'upwind' or 'central', got {scheme!r}")
+        if trap_stiffness < 0:
+            raise ValueError(f"trap_stiffness must be >= 0, got {trap_stiffness!r}")
+        self.mu_t, self.mu_r = float(fluid.mu_t), float(fluid.mu_r)
+        self.kT, self.v0, self.omega = kT, float(v0), float(omega)
+        self.D_t, self.D_r = kT * self.mu_t, kT * self.mu_r
+        self.k = float(trap_stiffness)
+        self.centre = np.asarray(trap_centre, float)
+        self.force = np.asarray(force, float)
+        self.torque = float(torque)
+        self.scheme = scheme
+        self._cache: dict = {}
+
+    # ------------------------------------------------------------------ operator data
+    def _data(self, grid):
+        key = (id(grid), grid.shape, tuple(map(tuple, grid.axes_bounds)), tuple(grid.periodic))
+        if key not in self._cache:
+            self._cache.clear()
+            self._check_grid(grid)
+            self._check_resolution(grid)
+            if self.k > 0 and any(grid.periodic[:2]):
+                raise ValueError("a harmonic trap needs no-flux walls in x and y (periodic=(False, False))")
+            u, parts = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force,
+                                        self.omega, self.torque, self.wall_k, self.walls, self.wall_torque)
+            self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]), parts)
+            self._pair = None
+            if self.closure is not None and self.closure.hydrodynamic:
+                from closures.pair import MonolayerPair
+
+                self._pair = MonolayerPair(self.fluid, kT=self.kT, grid=grid, closure=self.closure, slip=self.slip,
+                                           supersample=self.supersample, angular_order=self.angular_order)
+        return self._cache[key]
+
+    @property
+    def nonlinear(self) -> bool:
+        """True when a closure adds a two-body term (the operator then depends on c)."""
+        return self.closure is not None
+
+    def external_force(self, grid) -> np.ndarray:
+        """External force (2, nx, ny) at the cell centres: trap, constant force and soft walls."""
+        x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+        fx = self.force[0] - self.k * (x - self.centre[0])
+        fy = self.force[1] - self.k * (y - self.centre[1]) + _soft_wall_force(y, self.wall_k, self.walls)
+        return np.stack([fx, fy])
+
+    def external_torque(self, grid) -> np.ndarray:
+        """External torque about z (ny, ntheta) at the cell centres (constant plus the aligning wall torque)."""
+        yc, tc = grid.axes_coords[1], grid.axes_coords[2]
+        inside = (_soft_wall_force(yc, 1.0, self.walls) != 0).astype(float) if self.walls is not None else 0 * yc
+        return self.torque - self.wall_torque * inside[:, None] * (np.sin(tc) * np.cos(tc))[None, :]
+
+    def pair_fields(self, c, grid):
+        """Face fields of the two-body term for the density ``c`` (nx, ny, nt): speed factors ``sx`` (nx+1, ny),
+        ``sy`` (nx, ny+1), pair velocities ``bx`` (nx+1, ny), ``by`` (nx, ny+1) and angular velocity ``bw``
+        (nx, ny); for an orientation-resolved closure ``bx`` (nx+1, ny, nt), ``by`` (nx, ny+1, nt) and ``bw``
+        (nx, ny, nt) at the low theta faces."""
+        nx, ny, nt = grid.shape
+        (px, py) = grid.periodic[:2]
+        if self.closure is None:
+            return (np.ones((nx + 1, ny)), np.ones((nx, ny + 1)), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)),
+                    np.zeros((nx, ny)))
+        self._data(grid)
+        ht = grid.discretization[2]
+        harm = self._pair.moments(c) if self._pair is not None else None  # one compiled pass: rho and harmonics
+        rho = harm[0] if harm is not None else np.sum(c, axis=2) * ht
+        if self._pair is None:  # a local closure: the speed factor alone
+            factor = self.closure.speed_factor(rho)
+            return (_to_faces(factor, 0, px), _to_faces(factor, 1, py), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)),
+                    np.zeros((nx, ny)))
+        key = ("pair", id(grid))
+        if key not in self._cache:
+            self._cache[key] = (np.ones((nx + 1, ny)), np.ones((nx, ny + 1)), self.external_force(grid),
+                                self.external_torque(grid))
+        sx, sy, force, torque = self._cache[key]
+        tau = (c * torque[None]).sum(axis=2) * ht if self.wall_torque else self.torque * rho
+        u, w = self._pair.velocities(c, force, tau, rho=rho, harmonics=harm)
+        if w.ndim == 2:  # independent of theta
+            return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), w
+        # orientation-resolved: theta faces average the two cells (periodic in theta)
+        return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), 0.5 * (w + np.roll(w, 1, axis=2))
+
+    def _check_resolution(self, grid):
+        """Warn when the grid cannot resolve the smallest length of the density, the larger of the
+        persistence length ``v0/D_R`` and the rotational diffusion length ``sqrt(D_T/D_R)``, or when the
+        central scheme's cell Peclet number exceeds 1 (it may oscillate)."""
+        if self.v0 == 0:
+            return
+        length = max(self.v0 / self.D_r, np.sqrt(self.D_t / self.D_r))
+        h = max(grid.discretization[:2])
+        if h > length:
+            warnings.warn(f"grid spacing h = {h:.3g} does not resolve the persistence length: max(v0/D_R, "
+                          f"sqrt(D_T/D_R)) = {length:.3g}; use h < {length:.3g}", stacklevel=3)
+        if self.scheme == "central" and self.v0 * h / (2 * self.D_t) > 1:
+            warnings.warn(f"cell Peclet number v0 h/(2 D_T) = {self.v0 * h / (2 * self.D_t):.3g} > 1: the central "
+                          "scheme may oscillate; refine the grid or use scheme='upwind'", stacklevel=3)
+        if grid.shape[2] < 8:
+            warnings.warn(f"ntheta = {grid.shape[2]} cannot resolve self-propulsion (use >= 8; the angular Laplacian "
+                          f"lowers D_R by h_theta^2/12 = {grid.discretization[2] ** 2 / 12:.2%})", stacklevel=3)
+
+    @staticmethod
+    def _check_grid(grid):
+        if not isinstance(grid, pde.CartesianGrid) or grid.num_axes != 3:
+            raise ValueError("grid must be a 3-axis pde.CartesianGrid over (x, y, theta); use smolu.models.abp2d.make_grid")
+        (t0, t1) = grid.axes_bounds[2]
+        if not (grid.periodic[2] and abs(t0) < 1e-12 and abs(t1 - 2 * np.pi) < 1e-12):
+            raise ValueError("the third axis must be theta in [0, 2 pi) and periodic")
+
+    def _velocities(self, grid, c=None):
+        """Face velocities (ux, uy, ut) including the two-body fields of the density ``c`` (if nonlinear)."""
+        (ux, uy, ut), _, _, (ax, ay, ex, ey, _) = self._data(grid)
+        if self.closure is None:
+            return ux, uy, ut
+        if c is None:
+            raise ValueError("this equation has a two-body term (closure): pass the density c")
+        sx, sy, bx, by, bw = self.pair_fields(np.asarray(c, float), grid)
+        if bw.ndim == 2:  # independent of theta
+            bx, by, bw = bx[:, :, None], by[:, :, None], bw[:, :, None]
+        else:  # theta faces 0..nt (the last is face 0)
+            bw = np.concatenate([bw, bw[:, :, :1]], axis=2)
+        ux = sx[:, :, None] * ex[None, None, :] + ax[:, None, None] + bx
+        uy = sy[:, :, None] * ey[None, None, :] + ay[None, :, None] + by
+        return ux, uy, ut + bw
+
+    def stable_dt(self, grid, c=None) -> float:
+        """Largest explicit-Euler step that keeps the upwind scheme positive: ``dt sum_a (|u_a|/h_a + 2 D_a/h_a^2) <= 1``
+        (with a closure: at the pair velocities of the density ``c``)."""
+        (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c), grid.discretization
+        rate = (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht
+                + 2 * self.D_t / hx**2 + 2 * self.D_t / hy**2 + 2 * self.D_r / ht**2)
+        return 1.0 / rate
+
+    def matrix(self, grid, c=None) -> sp.csr_matrix:
+        """The operator as a sparse matrix on the flattened cell values (C order), :func:`smolu.numerics.fv.flux_matrix`
+        (cached per grid); with a closure, the operator linearised at the density ``c`` (pair fields frozen)."""
+        _, (hx, hy, ht), (px, py), _ = self._data(grid)
+        key = ("matrix", id(grid), grid.shape)
+        if self.closure is not None or key not in self._cache:
+            m = flux_matrix(grid.shape, (hx, hy, ht), (px, py, True), self._velocities(grid, c),
+                            (self.D_t, self.D_t, self.D_r), self.scheme)
+            if self.closure is not None:
+                return m
+            self._cache[key] = m
+        return self._cache[key]
+
+    def evolution_rate(self, state, t: float = 0):
+        """numpy reference: the sparse operator (linearised at the state when there is a closure) times the state."""
+        out = state.copy()
+        c = state.data if self.closure is not None else None
+        out.data = (self.matrix(state.grid, c) @ state.data.ravel()).reshape(state.data.shape)
+        return out
+
+    def steady_state(self, grid, mass: float = 1.0, *, tol: float = 1e-10, max_iter: int = 200, mixing: float = None,
+                     method: str = "anderson", history: int = 6):
+        """The stationary density of total ``mass``: a direct sparse solve (:func:`smolu.numerics.fv.steady_state`). With a
+        closure, from the one-body solution ``c0``:
+
+        * ``method="anderson"`` (default): the fixed point ``c <- c - L0^+ L(c) c`` (``L0`` the one-body operator,
+          sparse LU factorised once with one pinned cell, ``L0^+`` keeping the mass) with Anderson mixing over
+          ``history`` iterates and step ``mixing`` (default 1);
+        * ``method="picard"``: ``c <- (1 - mixing) c + mixing S[L(c)]``, one sparse LU per iteration (default 0.5).
+
+        Iterates until the relative change (max norm) is below ``tol``; the field carries ``picard_iterations``
+        (the iteration count, either method); RuntimeError if not converged in ``max_iter``."""
+        vol = float(np.prod(grid.discretization))
+        if self.closure is None:
+            return pde.ScalarField(grid, steady_state(self.matrix(grid), grid.shape, vol, mass))
+        if method not in ("anderson", "picard"):
+            raise ValueError(f"method must be 'anderson' or 'picard', got {method!r}")
+        mixing = (1.0 if method == "anderson" else 0.5) if mixing is None else float(mixing)
+        if not 0 < mixing <= 1:
+            raise ValueError(f"mixing must be in (0, 1], got {mixing!r}")
+        (ux, uy, ut), _, (px, py), _ = self._data(grid)
+        l0 = flux_matrix(grid.shape, grid.discretization, (px, py, True), (ux, uy, ut),
+                         (self.D_t, self.D_t, self.D_r), self.scheme)
+        c0 = steady_state(l0, grid.shape, vol, mass).ravel()
+        c = c0.copy()
+        change = np.inf
+        if method == "anderson":
+            j = int(np.argmax(c0))
+            a = l0.tolil()
+            a[j, :] = 0.0
+            a[j, j] = 1.0
+            lu = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A")
+            rhs = self.make_evolution_rate(pde.ScalarField(grid, c0.reshape(grid.shape)), None)
+            mixer = AndersonMixer(history, mixing)
+        for it in range(max_iter):
+            if method == "picard":
+                new = steady_state(self.matrix(grid, c.reshape(grid.shape)), grid.shape, vol, mass).ravel()
+                f = mixing * (new - c)
+                c = c + f
+            else:
+                res = rhs(c.reshape(grid.shape)).ravel()
+                res[j] = 0.0
+                y = lu.solve(res)
+                y -= c0 * (y.sum() / c0.sum())
+                f = -y
+                c = mixer.update(c, f)
+            change = np.abs(f).max() / np.abs(c).max()
+            if not np.isfinite(change):
+                raise RuntimeError(f"the steady-state iteration diverged at iteration {it + 1}")
+            if change < tol:
+                field = pde.ScalarField(grid, c.reshape(grid.shape))
+                field.picard_iterations = it + 1
+                return field
+        raise RuntimeError(f"steady state ({method}) did not converge: relative change {change:.3g} after {max_iter} "
+                           f"iterations (tol = {tol:g}); try method='picard' with a smaller mixing")
+
+    # ------------------------------------------------------------------ py-pde interface
+    def make_evolution_rate(self, state, backend):
+        """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel)."""
+        grid = state.grid
+        if getattr(grid, "_mesh", None) is not None:
+            raise RuntimeError("ABP2D does not support py-pde's MPI decomposition: its fused kernel needs the whole "
+                               "grid (the fluxes between subgrids would be lost); see docs/scaling.md")
+        _, (hx, hy, ht), (px, py), (ax, ay, ex, ey, ut) = self._data(grid)
+        dt_, dr_ = self.D_t, self.D_r
+        central = self.scheme == "central"
+        if self.closure is None:
+            sx, sy, bx, by, bw = self.pair_fields(None, grid)
+
+            def rhs(data, t=0.0):  # compiled into py-pde's steppers
+                out = np.empty_like(data)
+                _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
+                return out
+
+            return rhs
+        pair_fields = self.pair_fields
+
+        def rhs_pair(data, t=0.0):  # Python: the pair fields come from FFT convolutions
+            out = np.empty_like(data)
+            sx, sy, bx, by, bw = pair_fields(data, grid)
+            _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
+            return out
+
+        return rhs_pair
+
+    # ------------------------------------------------------------------ solvers
+    def validate_initial(self, state) -> None:
+        data = state.data
+        if not np.all(np.isfinite(data)):
+            raise ValueError("initial density must be finite")
+        # round-off negatives (e.g. of a central-scheme steady state, ~1e-13 of the maximum) are accepted
+        if data.min() < -1e-10 * max(np.abs(data).max(), 1e-300):
+            raise ValueError(f"initial density must be non-negative; min is {data.min():.3g}")
+
+    def evolve(self, state, t_range: float, dt: float, tracker=None):
+        """Explicit Euler steps with the compiled right-hand side up to exactly ``t_range`` (the step is
+        shortened to ``t_range / ceil(t_range / dt)``); refuses ``dt > stable_dt``."""
+        self.validate_initial(state)
+        bound = self.stable_dt(state.grid, state.data if self.closure is not None else None)
+        if dt > bound:
+            raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound {bound:.4g} of this grid and PDE")
+        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
+        if self.closure is None:
+            return self.solve(state, t_range=t_range, dt=t_range / n_steps, solver="euler", backend="numba",
+                              adaptive=False, tracker=tracker)
+        if tracker is not None:
+            raise ValueError("trackers are not supported with a closure: call evolve in chunks")
+        return self._evolve_pair(state, t_range / n_steps, n_steps)
+
+    def _evolve_pair(self, state, dt, n_steps, check_every: int = 50):
+        """Explicit Euler with the two-body term; re-checks the stability bound every ``check_every`` steps."""
+        rhs = self.make_evolution_rate(state, None)
+        c = state.data.copy()
+        for n in range(n_steps):
+            if n % check_every == 0 and n:
+                bound = self.stable_dt(state.grid, c)
+                if dt > bound:
+                    raise ValueError(f"the pair velocities grew past the explicit bound at t = {n * dt:g}: "
+                                     f"dt = {dt:g} > {bound:.4g}")
+            c += dt * rhs(c)
+        out = state.copy()
+        out.data = c
+        return out
+
+    def evolve_adaptive(self, state, t_range: float, tolerance: float = 1e-4, tracker=None):
+        """Adaptive explicit Euler (py-pde's error-controlled stepping) on the sparse operator (numpy backend:
+        py-pde's compiled adaptive stepper recompiles on every call, ~15 s)."""
+        self.validate_initial(state)
+        return self.solve(state, t_range=t_range, dt=0.5 * self.stable_dt(state.grid), solver="euler",
+                          backend="numpy", adaptive=True, tolerance=tolerance, tracker=tracker)
+
+    def advection_dt(self, grid, c=None) -> float:
+        """Explicit bound of the advective part alone, ``dt sum_a |u_a|/h_a <= 1`` (IMEX step limit; with a
+        closure at the pair velocities of the density ``c``)."""
+        (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c), grid.discretization
+        return 1.0 / (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht + 1e-300)
+
+    def evolve_imex(self, state, t_range: float, dt: float):
+        """IMEX Euler for stiff diffusion: ``(I - dt L_D) c^(n+1) = c^n + dt L_A(c^n) c^n`` with the diffusive part
+        implicit (sparse LU, factorised once) and the upwinded advective part explicit (with a closure, rebuilt
+        from the pair fields of ``c^n`` every step); both parts conserve mass exactly, so does the step. Refuses
+        ``dt`` above :meth:`advection_dt` (and stops with ValueError if the pair velocities grow past it)."""
+        self.validate_initial(state)
+        grid = state.grid
+        bound = self.advection_dt(grid, state.data if self.closure is not None else None)
+        if dt > bound:
+            raise ValueError(f"dt = {dt:g} exceeds the advective stability bound {bound:.4g} of the IMEX step")
+        (ux, uy, ut), h, (px, py), _ = self._data(grid)
+        per = (px, py, True)
+        zeros = (0.0, 0.0, 0.0)
+        l_adv = flux_matrix(grid.shape, h, per, (ux, uy, ut), zeros, "upwind")
+        l_dif = flux_matrix(grid.shape, h, per, (np.zeros_like(ux), np.zeros_like(uy), np.zeros_like(ut)),
+                            (self.D_t, self.D_t, self.D_r), "central")
+        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
+        dt = t_range / n_steps
+        lu = spla.splu((sp.identity(l_dif.shape[0], format="csc") - dt * l_dif).tocsc(), permc_spec="MMD_AT_PLUS_A")
+        c = state.data.ravel().copy()
+        for _ in range(n_steps):
+            if self.closure is not None:
+                vel = self._velocities(grid, c.reshape(grid.shape))
+                rate = sum(np.abs(v).max() / hh for v, hh in zip(vel, h))
+                if dt * rate > 1:
+                    raise ValueError(f"the pair velocities grew past the IMEX bound: dt = {dt:g} > {1 / rate:.4g}")
+                l_adv = flux_matrix(grid.shape, h, per, vel, zeros, "upwind")
+            c = lu.solve(c + dt * (l_adv @ c))
+        out = state.copy()
+        out.data = c.reshape(grid.shape)
+        return out
+
+    # ------------------------------------------------------------------ observables
+    @staticmethod
+    def moments(field, centre=(0.0, 0.0)) -> dict:
+        """Mass and moments of a density field: ``mass``, ``x2``, ``y2``, ``r2``, ``x4``, ``r_dot_p``, ``polar``."""
+        grid = field.grid
+        x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
+        x = x - centre[0]
+        y = y - centre[1]
+        w = field.data * np.prod(grid.discretization)
+        mass = w.sum()
+        px, py = np.cos(th), np.sin(th)
+        avg = lambda q: float((w * q).sum() / mass)  # noqa: E731
+        return {"mass": float(mass), "x2": avg(x**2), "y2": avg(y**2), "r2": avg(x**2 + y**2), "x4": avg(x**4),
+                "r_dot_p": avg(x * px + y * py), "polar": (avg(px), avg(py))}
+
+    @staticmethod
+    def order_fields(field) -> dict:
+        """Orientational moments as fields on (x, y): density ``rho = Int c dtheta``, polarisation
+        ``P = Int p c dtheta`` (2, nx, ny) and nematic tensor ``Q = Int (p p - I/2) c dtheta`` (2, 2, nx, ny)."""
+        th = field.grid.axes_coords[2]
+        ht = field.grid.discretization[2]
+        c = field.data
+        px, py = np.cos(th), np.sin(th)
+        rho = c.sum(axis=2) * ht
+        pol = np.stack([c @ px, c @ py]) * ht
+        qxx = c @ (px * px - 0.5) * ht
+        qxy = c @ (px * py) * ht
+        return {"rho": rho, "polarisation": pol, "nematic": np.array([[qxx, qxy], [qxy, -qxx]])}
+
+    def flux_field(self, field) -> np.ndarray:
+        """Spatial probability current integrated over theta, ``J(x, y) = Int [(v0 p + mu_T F) c - D_T grad c] dtheta``
+        (2, nx, ny), from the face fluxes of the discretisation averaged to cell centres (zero at walls)."""
+        grid = field.grid
+        (ux, uy, _), (hx, hy, ht), (px, py), _ = self._data(grid)
+        c = field.data
+        central = self.scheme == "central"
+
+        def faces(u, axis, h, periodic):
+            cl = np.roll(c, 1, axis=axis)  # value of the cell on the low side of face f (cell f-1)
+            n = c.shape[axis]
+            u_f = np.take(u, np.arange(n), axis=axis)
+            if central:
+                adv = 0.5 * u_f * (cl + c)
+            else:
+                adv = np.maximum(u_f, 0) * cl + np.minimum(u_f, 0) * c
+            flux = adv - self.D_t * (c - cl) / h  # faces 0..n-1; face 0 wraps
+            if not periodic:
+                np.moveaxis(flux, axis, 0)[0] = 0.0
+            high = np.roll(flux, -1, axis=axis)  # face f+1
+            if not periodic:
+                np.moveaxis(high, axis, 0)[-1] = 0.0
+            return 0.5 * (flux + high)
+
+        jx = faces(ux, 0, hx, px).sum(axis=2) * ht
+        jy = faces(uy, 1, hy, py).sum(axis=2) * ht
+        return np.stack([jx, jy])
+
+    def wall_pressure(self, field, side: str = "y_low") -> float:
+        """Mechanical pressure on a hard (no-flux) wall, ``P = kT rho(wall)`` [force/length]: the density at
+        contact, integrated over theta and averaged along the wall, extrapolated from the first two cells
+        (second order). ``side`` in ``x_low, x_high, y_low, y_high``."""
+        axes = {"x_low": (0, 0), "x_high": (0, -1), "y_low": (1, 0), "y_high": (1, -1)}
+        if side not in axes:
+            raise ValueError(f"side must be one of {sorted(axes)}, got {side!r}")
+        axis, end = axes[side]
+        if field.grid.periodic[axis]:
+            raise ValueError(f"the {side[0]} axis is periodic: there is no wall")
+        c = np.moveaxis(field.data, axis, 0)
+        c0, c1 = (c[0], c[1]) if end == 0 else (c[-1], c[-2])
+        contact = 1.5 * c0 - 0.5 * c1  # (..., theta)
+        ht = field.grid.discretization[2]
+        return float(self.kT * contact.sum(axis=-1).mean() * ht)
+
+    def soft_wall_pressure(self, field, side: str = "y_low") -> float:
+        """Mechanical pressure on a soft wall: the force per unit length the particles exert on it,
+        ``P = (1/L_x) Int c(x, y, theta) |F_wall(y)| dx dy dtheta`` over the wall's side."""
+        if not self.wall_k:
+            raise ValueError("no soft walls: construct with wall_stiffness > 0 and walls=(y_low, y_high)")
+        if side not in ("y_low", "y_high"):
+            raise ValueError(f"side must be 'y_low' or 'y_high', got {side!r}")
+        y = field.grid.axes_coords[1]
+        f = _soft_wall_force(y, self.wall_k, self.walls)
+        f = np.clip(f, 0.0, None) if side == "y_low" else np.clip(-f, 0.0, None)
+        (x0, x1), _, _ = field.grid.axes_bounds
+        vol = float(np.prod(field.grid.discretization))
+        return float((field.data * f[None, :, None]).sum() * vol / (x1 - x0))
+
+    @property
+    def expressions(self):
+        return {"c": "Smoluchowski equation of 2D active Brownian particles (see smolu.models.abp2d)"}
+

@@ -1,0 +1,481 @@
+"""Active dipoles with a fixed orientation in a spherical confinement (section `sec:Active-pressure`).
+
+Spheres (radius b) with their orientation held at ``p`` (bottom-heavy limit, ``T0 -> inf``), speed ``v0``
+along p, uniaxial slip modes (``V^(2s) = V2s Y^(2)(p)``, ``V^(4a) = V4a Y^(3)(p)``, ...), confined by
+:class:`particles.fields.SphericalConfinement` and optionally weighted (``-w z_hat``). The
+number density ``rho(R)`` (mass N, the number of particles) obeys
+
+.. math::
+    \\partial_t \\rho = -\\nabla \\cdot [(v_0 p + \\mu_T F + U[\\rho]) \\rho - D_T \\nabla \\rho],
+
+    U = [g\\,\\mu^{TT}] * (F\\rho - k_BT\\nabla\\rho) - k_BT\\,\\mu_T [1 - g] * \\nabla\\rho
+        + \\textstyle\\sum_{l\\sigma} [g\\,\\pi^{(T, l\\sigma)}\\cdot V^{(l\\sigma)}(p)] * \\rho,
+
+the pair velocity of a product closure (:class:`closures.pair.FixedOrientationPair`,
+docs/conventions.md section 9). Signs (checked against :meth:`particles.Unbounded.flow` in the tests):
+``V2s > 0`` is extensile (a pusher: flow out along p, in at the equator), ``V2s < 0`` contractile (a puller).
+
+The fluid pressure of the density (eq. `fuid-pressure-irred` summed over the particles),
+
+.. math::
+    p(r) = \\int [P^{(1)}(r - R')\\cdot F(R') + \\Lambda^{(2s)}(r - R') : V^{(2s)}
+           + \\Lambda^{(3s)}(r - R') \\,\\vdots\\, V^{(3s)}]\\, \\rho(R')\\, dR',
+
+``P^(1).F = F.x/(4 pi |x|^3)``, ``Lambda^(2s):V = 5 eta b^2 x.V.x/|x|^5``,
+``Lambda^(3s) : V = (35/24) eta b^3 V:xxx/|x|^7`` (``x = r - R'``), is evaluated by direct quadrature over the
+cells, excluding ``|x| < b`` (a fluid point cannot lie inside a sphere): :meth:`ConfinedDipoles3D.pressure`,
+and on the confining sphere as a function of the polar angle: :meth:`ConfinedDipoles3D.sphere_pressure`.
+
+Discretisation: conservative finite volumes (:func:`smolu.numerics.fv.flux_matrix`) on a closed (x, y, z) box; the
+one-body face velocities are exact at the faces, the pair velocity (cell centres, FFT convolution) is averaged
+to the faces. Steady state: Anderson-accelerated fixed point preconditioned by the one-body operator (sparse LU
+factorised once), or Picard with a full solve per iteration (as :meth:`smolu.ABP2D.steady_state`; it converges
+slowly or not at all for |V2s| ~ 1, where Anderson takes 10-45 iterations).
+
+Limits: on |r| = R of the smooth confinement (inside the density layer) the active 2s pressure nearly cancels (a
+uniform half-space of dipoles gives zero) and is not grid-converged; on an enclosing sphere it is (and follows the
+paper). The paper's diverging potential closes cells with U > ``block_energy`` kT; next to that staircase the
+discrete passive state is not Boltzmann (a few % inside R, not falling with h: it would need exponentially
+fitted, Scharfetter-Gummel fluxes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pde
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numba import prange
+
+from particles._jit import jit
+from particles.fields import SphericalConfinement
+from particles.modes import SlipModes
+
+from .abp2d import _to_faces
+from ..numerics.fv import AndersonMixer, flux_matrix
+
+__all__ = ["ConfinedDipoles3D", "make_confinement_grid"]
+
+
+def make_confinement_grid(half_width: float, n: int) -> pde.CartesianGrid:
+    """Closed cubic grid ``[-L, L]^3`` with ``n`` cells per axis (odd n puts a cell centre at the origin)."""
+    if not (np.isfinite(half_width) and half_width > 0):
+        raise ValueError(f"half_width must be a positive length, got {half_width!r}")
+    if int(n) < 4:
+        raise ValueError(f"n must be >= 4 cells per axis, got {n!r}")
+    return pde.CartesianGrid([(-float(half_width), float(half_width))] * 3, [int(n)] * 3)
+
+
+@jit(parallel=True)
+def _pressure_kernel(points, centres, weights, forces, E, S, offsets, b, eta, out_force, out_slip):
+    """Direct quadrature of the pressure at ``points`` (P, 3) of cells (M, 3) with particle numbers ``weights``
+    (M,) and body forces ``forces`` (M, 3); each cell is averaged over the sub-point ``offsets`` (K, 3);
+    ``|x| < b`` is excluded."""
+    npts, ncell, nsub = points.shape[0], centres.shape[0], offsets.shape[0]
+    c2 = 5.0 * eta * b * b
+    c3 = (35.0 / 24.0) * eta * b**3
+    b2 = b * b
+    for i in prange(npts):
+        pf = 0.0
+        ps = 0.0
+        for j in range(ncell):
+            w = weights[j] / nsub
+            for k in range(nsub):
+                x0 = points[i, 0] - centres[j, 0] - offsets[k, 0]
+                x1 = points[i, 1] - centres[j, 1] - offsets[k, 1]
+                x2 = points[i, 2] - centres[j, 2] - offsets[k, 2]
+                r2 = x0 * x0 + x1 * x1 + x2 * x2
+                if r2 < b2:
+                    continue
+                r = np.sqrt(r2)
+                ir3 = 1.0 / (r2 * r)
+                pf += w * (forces[j, 0] * x0 + forces[j, 1] * x1 + forces[j, 2] * x2) * ir3 / (4 * np.pi)
+                xs = (x0, x1, x2)
+                exx = 0.0
+                sxxx = 0.0
+                for a in range(3):
+                    for c in range(3):
+                        exx += E[a, c] * xs[a] * xs[c]
+                        for d in range(3):
+                            sxxx += S[a, c, d] * xs[a] * xs[c] * xs[d]
+                ps += w * (c2 * exx * ir3 / r2 + c3 * sxxx * ir3 / (r2 * r2))
+        out_force[i] = pf
+        out_slip[i] = ps
+
+
+class ConfinedDipoles3D(pde.PDEBase):
+    """Fixed-orientation active dipoles in a spherical confinement with a pair closure (module docstring).
+
+    Args:
+        fluid: geometry with ``radius``, ``viscosity``, ``mu_t`` (:class:`particles.Unbounded`).
+        kT: thermal energy > 0.
+        confinement: :class:`particles.fields.SphericalConfinement` (``form="smooth"`` or ``"paper"``).
+        v0: self-propulsion speed along ``orientation`` [velocity] (any sign).
+        orientation: the fixed unit vector p (3,) (normalised here); default z_hat.
+        weight: buoyant weight w >= 0 [force] (force ``-w z_hat``).
+        closure: pair closure name (:func:`closures.registry.names`) or None / ``"ideal"`` (one-body equation).
+        slip: uniaxial slip amplitudes of the particles, keys of :data:`closures.pair.SLIP_KEYS`
+            (``V2s``, ``V4a``, ...) [velocity]; they need a hydrodynamic closure.
+        scheme: ``"central"`` (order 2) or ``"upwind"`` (order 1, positivity preserving).
+        supersample: sub-points per axis of the cell-averaged pair kernels.
+        block_energy: paper's form only: cells where ``U >= block_energy kT`` are closed (zero density, no flux),
+            since the printed potential diverges at r_max.
+    """
+
+    check_implementation = False
+
+    def __init__(self, fluid, *, kT: float, confinement, v0: float = 0.0, orientation=(0.0, 0.0, 1.0),
+                 weight: float = 0.0, closure="mean_field", slip=None, scheme: str = "central", supersample: int = 2,
+                 block_energy: float = 40.0):
+        super().__init__()
+        from closures import registry
+        from closures.pair import _check_slip
+
+        kT = float(kT)
+        if not (np.isfinite(kT) and kT > 0):
+            raise ValueError(f"kT must be a positive finite number, got {kT!r}")
+        if not isinstance(confinement, SphericalConfinement):
+            raise ValueError(f"confinement must be a particles.fields.SphericalConfinement, got "
+                             f"{type(confinement).__name__}")
+        if not np.isfinite(v0):
+            raise ValueError(f"v0 must be finite, got {v0!r}")
+        if not (np.isfinite(weight) and weight >= 0):
+            raise ValueError(f"weight must be a finite number >= 0, got {weight!r}")
+        if scheme not in ("upwind", "central"):
+            raise ValueError(f"scheme must be 'upwind' or 'central', got {scheme!r}")
+        if int(supersample) < 1:
+            raise ValueError(f"supersample must be >= 1, got {supersample!r}")
+        if not (np.isfinite(block_energy) and block_energy > 0):
+            raise ValueError(f"block_energy must be a positive number of kT, got {block_energy!r}")
+        p = np.asarray(orientation, float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)) or not np.linalg.norm(p) > 0:
+            raise ValueError(f"orientation must be a finite non-zero 3-vector, got {orientation!r}")
+        self.p = p / np.linalg.norm(p)
+        self.closure = None if closure is None else registry.get(closure)
+        if self.closure is not None and self.closure.name == "ideal":
+            self.closure = None
+        self.slip = _check_slip(slip)
+        if self.slip and (self.closure is None or not self.closure.hydrodynamic):
+            raise ValueError("slip amplitudes need a hydrodynamic closure (closure='mean_field', "
+                             "'excluded_volume' or 'tabulated')")
+        self.fluid, self.confinement = fluid, confinement
+        self.b, self.eta, self.mu_t = float(fluid.radius), float(fluid.viscosity), float(fluid.mu_t)
+        self.kT, self.D_t = kT, kT * self.mu_t
+        self.v0, self.weight = float(v0), float(weight)
+        self.scheme, self.supersample, self.block_energy = scheme, int(supersample), float(block_energy)
+        modes = SlipModes.uniaxial(self.p[None, :], **self.slip)
+        self._E = np.ascontiguousarray(modes.full("2s")[0])
+        self._S = np.ascontiguousarray(modes.full("3s")[0])
+        self._cache: dict = {}
+
+    # ------------------------------------------------------------------ one-body data
+    @property
+    def nonlinear(self) -> bool:
+        """True when a hydrodynamic closure adds a pair velocity (the operator then depends on rho)."""
+        return self.closure is not None and self.closure.hydrodynamic
+
+    def _blocked(self, pos):
+        """Points (..., 3) closed off by the paper's diverging potential (all False for the smooth form)."""
+        r = np.linalg.norm(pos, axis=-1)
+        if self.confinement.form != "paper":
+            return np.zeros(r.shape, bool)
+        inside = r < self.confinement.r_max
+        u = np.full(r.shape, np.inf)
+        u[inside] = self.confinement.energy(pos[inside][:, None, :], None)
+        return ~(u < self.block_energy * self.kT)
+
+    def external_force(self, points) -> np.ndarray:
+        """External force (..., 3) at ``points`` (..., 3): confinement plus weight (0 at closed points)."""
+        pos = np.asarray(points, float)
+        blocked = self._blocked(pos)
+        safe = np.where(blocked[..., None], 0.0, pos)
+        f = self.confinement.forces_torques(safe.reshape(-1, 3), None)[0].reshape(pos.shape)
+        f[..., 2] -= self.weight
+        return np.where(blocked[..., None], 0.0, f)
+
+    def _check_grid(self, grid):
+        if not isinstance(grid, pde.CartesianGrid) or grid.num_axes != 3:
+            raise ValueError("grid must be a 3-axis pde.CartesianGrid over (x, y, z) (make_confinement_grid)")
+        if any(grid.periodic):
+            raise ValueError("the confined system needs a closed grid (periodic=False on every axis)")
+
+    def _data(self, grid):
+        """Per-grid cache: one-body face velocities and diffusivities, cell forces, open mask, pair operator."""
+        key = (id(grid), grid.shape, tuple(map(tuple, grid.axes_bounds)))
+        if self._cache.get("key") == key:
+            return self._cache
+        self._check_grid(grid)
+        self._cache = {"key": key}
+        coords = grid.axes_coords
+        centres = np.stack(np.meshgrid(*coords, indexing="ij"), axis=-1)
+        open_ = ~self._blocked(centres)
+        u0, dif = [], []
+        for a, ((lo, _), n, h) in enumerate(zip(grid.axes_bounds, grid.shape, grid.discretization)):
+            ax = list(coords)
+            ax[a] = lo + h * np.arange(n + 1)
+            faces = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1)
+            # a face is open when both its cells are open (boundary faces are walls anyway)
+            o = np.moveaxis(open_, a, 0)
+            fo = np.zeros((n + 1,) + o.shape[1:], bool)
+            fo[1:-1] = o[1:] & o[:-1]
+            fo = np.moveaxis(fo, 0, a)
+            u = self.v0 * self.p[a] + self.mu_t * self.external_force(faces)[..., a]
+            u0.append(np.where(fo, u, 0.0))
+            dif.append(np.where(fo, self.D_t, 0.0))
+        self._cache.update(u0=u0, dif=dif, open=open_, face_open=[d > 0 for d in dif],
+                           force=np.moveaxis(self.external_force(centres), -1, 0), centres=centres)
+        self._cache["pair"] = None
+        if self.nonlinear:
+            from closures.pair import FixedOrientationPair
+
+            self._cache["pair"] = FixedOrientationPair(self.fluid, kT=self.kT, grid=grid, orientation=self.p,
+                                                       closure=self.closure, slip=self.slip,
+                                                       supersample=self.supersample)
+        return self._cache
+
+    # ------------------------------------------------------------------ operator
+    def pair_velocity(self, rho, grid) -> np.ndarray:
+        """Pair velocity ``U`` (3, nx, ny, nz) at the cell centres for the number density ``rho`` (nx, ny, nz)."""
+        d = self._data(grid)
+        rho = np.asarray(rho, float)
+        if rho.shape != tuple(grid.shape):
+            raise ValueError(f"rho must have the grid shape {tuple(grid.shape)}, got {rho.shape}")
+        if d["pair"] is None:
+            return np.zeros((3,) + rho.shape)
+        return d["pair"].velocity(rho, d["force"])
+
+    def face_velocities(self, grid, rho=None) -> list:
+        """Face-normal velocities per axis (n_a + 1 faces along axis a): one-body (exact at the faces) plus the
+        pair velocity of ``rho`` averaged to the faces (needed when :attr:`nonlinear`); 0 on closed faces."""
+        d = self._data(grid)
+        if not self.nonlinear:
+            return d["u0"]
+        if rho is None:
+            raise ValueError("this equation has a pair velocity (closure): pass the density rho")
+        U = self.pair_velocity(rho, grid)
+        return [u + np.where(fo, _to_faces(U[a], a, False), 0.0) for a, (u, fo) in
+                enumerate(zip(d["u0"], d["face_open"]))]
+
+    def matrix(self, grid, rho=None) -> sp.csr_matrix:
+        """Sparse finite-volume operator (C-ordered cells); with a closure, linearised at ``rho`` (pair velocity
+        frozen)."""
+        d = self._data(grid)
+        return flux_matrix(grid.shape, grid.discretization, (False,) * 3, self.face_velocities(grid, rho), d["dif"],
+                           self.scheme)
+
+    def rhs(self, rho, grid) -> np.ndarray:
+        """numpy right-hand side ``-div J`` (nx, ny, nz) from the face fluxes, equal to ``matrix(grid, rho) @ rho``."""
+        rho = np.asarray(rho, float)
+        d = self._data(grid)
+        vel = self.face_velocities(grid, rho)
+        out = np.zeros_like(rho)
+        for a, h in enumerate(grid.discretization):
+            c = np.moveaxis(rho, a, 0)
+            u = np.moveaxis(vel[a], a, 0)[1:-1]
+            df = np.moveaxis(d["dif"][a], a, 0)[1:-1]
+            cl, cr = c[:-1], c[1:]
+            if self.scheme == "central":
+                adv = 0.5 * u * (cl + cr)
+            else:
+                adv = np.maximum(u, 0.0) * cl + np.minimum(u, 0.0) * cr
+            flux = (adv - df * (cr - cl) / h) / h
+            o = np.moveaxis(out, a, 0)
+            o[:-1] -= flux
+            o[1:] += flux
+        return out
+
+    def evolution_rate(self, state, t: float = 0):
+        """py-pde interface: :meth:`rhs` of the state."""
+        out = state.copy()
+        out.data = self.rhs(state.data, state.grid)
+        return out
+
+    def stable_dt(self, grid, rho=None) -> float:
+        """Largest explicit-Euler step of the positivity bound ``dt sum_a (max|u_a|/h_a + 2 D_T/h_a^2) <= 1``
+        (with a closure at the pair velocity of ``rho``)."""
+        vel = self.face_velocities(grid, rho)
+        rate = sum(np.abs(u).max() / h + 2 * self.D_t / h**2 for u, h in zip(vel, grid.discretization))
+        return 1.0 / rate
+
+    def validate_initial(self, state) -> None:
+        self._check_grid(state.grid)
+        if not np.all(np.isfinite(state.data)):
+            raise ValueError("initial density must be finite")
+        if np.any(state.data < 0):
+            raise ValueError(f"initial density must be non-negative; min is {state.data.min():.3g}")
+
+    def evolve(self, state, t_range: float, dt: float, check_every: int = 50):
+        """Explicit Euler up to exactly ``t_range`` (step shortened to ``t_range/ceil(t_range/dt)``); refuses
+        ``dt > stable_dt`` at the start and stops with ValueError if the pair velocity grows past the bound
+        (re-checked every ``check_every`` steps)."""
+        self.validate_initial(state)
+        if not (np.isfinite(t_range) and t_range > 0):
+            raise ValueError(f"t_range must be a positive time, got {t_range!r}")
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive time, got {dt!r}")
+        grid = state.grid
+        rho = state.data.copy()
+        bound = self.stable_dt(grid, rho)
+        if dt > bound:
+            raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound {bound:.4g} of this grid and PDE")
+        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
+        dt = t_range / n_steps
+        for n in range(n_steps):
+            if self.nonlinear and n and n % check_every == 0:
+                bound = self.stable_dt(grid, rho)
+                if dt > bound:
+                    raise ValueError(f"the pair velocity grew past the explicit bound at t = {n * dt:g}: "
+                                     f"dt = {dt:g} > {bound:.4g}")
+            rho += dt * self.rhs(rho, grid)
+        out = state.copy()
+        out.data = rho
+        return out
+
+    # ------------------------------------------------------------------ steady state
+    def _pinned_lu(self, grid, m):
+        """LU of ``m`` with one open cell's row replaced by the identity (and closed cells pinned to 0)."""
+        d = self._data(grid)
+        open_ = d["open"].ravel()
+        centre = tuple(n // 2 for n in grid.shape)
+        j = int(np.ravel_multi_index(centre, grid.shape)) if d["open"][centre] else int(np.argmax(open_))
+        keep = open_.astype(float)
+        keep[j] = 0.0
+        pin = (~open_).astype(float)
+        pin[j] = 1.0
+        a = (sp.diags(keep) @ m + sp.diags(pin)).tocsc()
+        return spla.splu(a, permc_spec="MMD_AT_PLUS_A"), j
+
+    def one_body_steady_state(self, grid, mass: float = 1.0) -> np.ndarray:
+        """Stationary density (nx, ny, nz) of the one-body operator (pair velocity off), total ``mass``."""
+        d = self._data(grid)
+        if "lu0" not in d:
+            m0 = flux_matrix(grid.shape, grid.discretization, (False,) * 3, d["u0"], d["dif"], self.scheme)
+            lu, j = self._pinned_lu(grid, m0)
+            b = np.zeros(m0.shape[0])
+            b[j] = 1.0
+            c0 = lu.solve(b).reshape(grid.shape)
+            d.update(lu0=lu, pin0=j, c0=c0 / (c0.sum() * np.prod(grid.discretization)))
+        return d["c0"] * mass
+
+    def steady_state(self, grid, mass: float = 1.0, *, method: str = "anderson", tol: float = 1e-8,
+                     max_iter: int = 300, mixing: float = 1.0, history: int = 6):
+        """Stationary density of total ``mass`` (the number of particles) as a ScalarField with attributes
+        ``iterations`` and ``change`` (last relative max-norm update).
+
+        ``method="anderson"``: fixed point ``rho <- rho - L0^+ L(rho) rho`` (``L0`` the one-body operator, factorised
+        once; ``L0^+`` keeps the mass) with Anderson mixing over ``history`` iterates; ``method="picard"``:
+        ``rho <- (1 - mixing) rho + mixing S[L(rho)]`` with a sparse LU of the linearised operator per iteration.
+        Without a closure both reduce to one direct solve. Raises RuntimeError if the relative update has not
+        fallen below ``tol`` within ``max_iter`` iterations.
+        """
+        if method not in ("anderson", "picard"):
+            raise ValueError(f"method must be 'anderson' or 'picard', got {method!r}")
+        if not (np.isfinite(mass) and mass > 0):
+            raise ValueError(f"mass must be a positive number of particles, got {mass!r}")
+        if not 0 < mixing <= 1:
+            raise ValueError(f"mixing must be in (0, 1], got {mixing!r}")
+        if int(history) < 0:
+            raise ValueError(f"history must be >= 0, got {history!r}")
+        vol = float(np.prod(grid.discretization))
+        c = self.one_body_steady_state(grid, mass).ravel()
+        d = self._cache
+        change, it = 0.0, 0
+        if self.nonlinear:
+            c0 = d["c0"].ravel()
+            lu, j = d["lu0"], d["pin0"]
+            mixer = AndersonMixer(history, mixing)
+            for it in range(1, max_iter + 1):
+                if method == "picard":
+                    lu_k, jk = self._pinned_lu(grid, self.matrix(grid, c.reshape(grid.shape)))
+                    b = np.zeros(c.size)
+                    b[jk] = 1.0
+                    new = lu_k.solve(b)
+                    new *= mass / (new.sum() * vol)
+                    f = mixing * (new - c)
+                    c = c + f
+                else:
+                    res = self.rhs(c.reshape(grid.shape), grid).ravel()
+                    res[j] = 0.0  # rows sum to zero: the pinned row follows from the others
+                    y = lu.solve(res)
+                    y -= c0 * (y.sum() * vol) / (c0.sum() * vol)  # L0^+ r with zero mass
+                    f = -y
+                    c = mixer.update(c, f)
+                change = np.abs(f).max() / np.abs(c).max()
+                if not np.isfinite(change):
+                    raise RuntimeError(f"the steady-state iteration diverged at iteration {it}")
+                if change < tol:
+                    break
+            else:
+                raise RuntimeError(f"steady state did not converge: relative change {change:.3g} after {max_iter} "
+                                   f"iterations (tol = {tol:g}); try method='picard' with mixing < 1")
+        field = pde.ScalarField(grid, c.reshape(grid.shape))
+        field.iterations, field.change = it, change
+        return field
+
+    # ------------------------------------------------------------------ observables
+    @staticmethod
+    def moments(field) -> dict:
+        """``mass``, ``mean`` (3,), second moments about the origin (the confinement centre) ``x2, y2, z2`` and the
+        anisotropy ``z2/x2`` (< 1 oblate, > 1 prolate for p = z_hat)."""
+        grid = field.grid
+        X = np.meshgrid(*grid.axes_coords, indexing="ij")
+        w = field.data * np.prod(grid.discretization)
+        mass = float(w.sum())
+        avg = lambda q: float((w * q).sum() / mass)  # noqa: E731
+        x2, y2, z2 = (avg(x**2) for x in X)
+        return {"mass": mass, "mean": np.array([avg(x) for x in X]), "x2": x2, "y2": y2, "z2": z2,
+                "anisotropy": z2 / x2}
+
+    def pressure(self, field, points, *, part: str = "total", supersample: int = 1) -> np.ndarray:
+        """Fluid pressure (P,) at ``points`` (P, 3) of the density ``field`` (module docstring) [force/area]:
+        ``part`` = ``"force"`` (the body-force term ``P^(1).F``), ``"active"`` (the slip terms ``Lambda^(ls)``) or
+        ``"total"``. Midpoint rule over the cells, each cell split into ``supersample^3`` sub-points (the density
+        piecewise constant), sub-points closer than b to a field point left out."""
+        if part not in ("total", "force", "active"):
+            raise ValueError(f"part must be 'total', 'force' or 'active', got {part!r}")
+        if int(supersample) < 1:
+            raise ValueError(f"supersample must be >= 1, got {supersample!r}")
+        pts = np.asarray(points, float)
+        if pts.ndim != 2 or pts.shape[1] != 3 or not np.all(np.isfinite(pts)):
+            raise ValueError(f"points must be a finite (P, 3) array, got shape {pts.shape}")
+        grid = field.grid
+        d = self._data(grid)
+        rho = field.data.ravel()
+        sel = rho != 0
+        weights = np.ascontiguousarray(rho[sel] * np.prod(grid.discretization))
+        centres = np.ascontiguousarray(d["centres"].reshape(-1, 3)[sel])
+        forces = np.ascontiguousarray(np.moveaxis(d["force"], 0, -1).reshape(-1, 3)[sel])
+        s = int(supersample)
+        g = (np.arange(s) + 0.5) / s - 0.5
+        offs = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3) * np.asarray(grid.discretization)
+        pf, ps = np.empty(len(pts)), np.empty(len(pts))
+        _pressure_kernel(np.ascontiguousarray(pts), centres, weights, forces, self._E, self._S,
+                         np.ascontiguousarray(offs), self.b, self.eta, pf, ps)
+        return {"force": pf, "active": ps, "total": pf + ps}[part]
+
+    def sphere_pressure(self, field, theta, *, radius: float | None = None, n_phi: int = 32, part: str = "total",
+                        supersample: int = 2) -> np.ndarray:
+        """Pressure on the sphere ``|r| = radius`` (default: the confinement radius R) at polar angles ``theta``
+        (measured from p) (n,), averaged over ``n_phi`` azimuths [force/area] (:meth:`pressure`)."""
+        th = np.atleast_1d(np.asarray(theta, float))
+        if th.ndim != 1 or not np.all((th >= 0) & (th <= np.pi)):
+            raise ValueError("theta must be a 1D array of polar angles in [0, pi]")
+        if int(n_phi) < 1:
+            raise ValueError(f"n_phi must be >= 1, got {n_phi!r}")
+        R = self.confinement.R if radius is None else float(radius)
+        if not (np.isfinite(R) and R > 0):
+            raise ValueError(f"radius must be a positive length, got {radius!r}")
+        # orthonormal frame (e1, e2, p)
+        e1 = np.cross(self.p, [1.0, 0, 0] if abs(self.p[0]) < 0.9 else [0, 1.0, 0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(self.p, e1)
+        ph = 2 * np.pi * (np.arange(int(n_phi)) + 0.5) / int(n_phi)
+        T, P = np.meshgrid(th, ph, indexing="ij")
+        pts = R * (np.sin(T)[..., None] * (np.cos(P)[..., None] * e1 + np.sin(P)[..., None] * e2)
+                   + np.cos(T)[..., None] * self.p)
+        vals = self.pressure(field, pts.reshape(-1, 3), part=part, supersample=supersample)
+        return vals.reshape(T.shape).mean(axis=1)
+
+    @property
+    def expressions(self):
+        return {"rho": "fixed-orientation active dipoles in a spherical confinement (see smolu.models.dipoles3d)"}

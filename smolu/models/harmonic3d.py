@@ -1,0 +1,828 @@
+"""3D active Brownian spheres on a Cartesian (x, y, z) grid with the orientation resolved by a truncated
+expansion in real spherical harmonics of p.
+
+One-body Smoluchowski equation (the L11 part of eq. `one-particle-density`), ``c(R, p, t)``, ``|p| = 1``:
+
+.. math::
+    \\partial_t c = -\\nabla_R \\cdot [(v_0 p + \\mu_T F) c - D_T \\nabla_R c]
+                    - \\nabla_p \\cdot [\\dot p\\, c] + D_R \\nabla_p^2 c,\\qquad
+    \\dot p = \\mu_R T \\times p,
+
+``F = -k (R - R_0) - w \\hat z + F_0`` (trap, buoyant weight, constant force), torques
+``T = T_0 p \\times \\hat z`` (bottom heaviness, ``\\dot p = \\mu_R T_0 (\\hat z - p_z p)``) plus a constant
+``T_c``. ``D_T = kT mu_T``, ``D_R = kT mu_R`` from the fluid's one-body mobilities.
+
+Galerkin truncation at order L: ``c(R, p) = sum_{l <= L, |m| <= l} c_lm(R) Y_lm(p)`` in the real orthonormal
+harmonics ``Y_lm`` (no Condon-Shortley phase; ``m > 0``: cos(m phi), ``m < 0``: sin(|m| phi), so
+``Y_1,1; Y_1,-1; Y_1,0 = sqrt(3/4pi) (p_x; p_y; p_z)``). Every p-operator is an exact constant matrix on the
+``(L+1)^2`` coefficients (index ``l^2 + l + m``):
+
+.. math::
+    \\partial_t c_j = -\\partial_a [v_0 (A_a)_{jk} c_k + \\mu_T F_a c_j - D_T \\partial_a c_j] + B_{jk} c_k,
+    \\qquad B = D_R \\Lambda + \\mu_R T_0 H - \\mu_R T_{c,a} G_a,
+
+``A_a = <Y_j p_a Y_k>`` (symmetric, l to l +- 1), ``Lambda = diag(-l(l+1))``, ``G_a = <Y_j (p x grad_p)_a Y_k>``
+(antisymmetric, within each l) and ``H = A_z + (A_z Lambda - Lambda A_z)/2`` (the matrix of
+``-grad_p . [(z - p_z p) c]``). Derivation: ``docs/derivations/harmonic3d_couplings.md``; closed forms
+(:func:`coupling_matrices`) are tested against Gauss-Legendre x trapezoid quadrature
+(:func:`coupling_matrices_quadrature`).
+
+Space: conservative finite volumes, each axis periodic or closed by no-flux walls (zero flux of every
+moment ``c_lm`` at the wall face: the exact condition ``J . n = 0`` for every p, projected). Face flux
+``Phi = M_f^+ c_L + M_f^- c_R - D_T (c_R - c_L)/h`` with ``M_f = v0 A_a + u_f I`` (``u_f = mu_T F_a`` at the
+face) and ``M_f^+- = Q diag(max/min(v0 lambda + u_f, 0)) Q^T`` for ``A_a = Q diag(lambda) Q^T``:
+characteristic (flux-vector-splitting) upwinding, the exact Riemann flux of the linear hyperbolic system
+(``scheme="upwind"``, order 1), or ``M_f (c_L + c_R)/2`` (``scheme="central"``, order 2, for cell Peclet
+numbers < 1). A truncated expansion does not keep ``c(R, p) >= 0``, whatever the scheme; the density
+``rho = sqrt(4 pi) c_00`` is not guaranteed positive either. Mass ``Int rho`` is conserved to round-off.
+
+The upwind flux upwinds the whole face matrix ``M_f`` in its characteristic variables (the brief's
+``v0 A^+- c`` plus a separately upwinded ``u_f c`` would add ``|v0 A| + |u_f| - |v0 A + u_f|`` of numerical
+diffusion where forces act); it reduces to that form where ``u_f = 0`` and to per-component upwinding where
+``v0 = 0``.
+
+Solvers: :meth:`ABPHarmonic3D.evolve` (explicit Euler, compiled kernel, refuses ``dt > stable_dt``),
+:meth:`ABPHarmonic3D.evolve_imex` (diffusion and the angular operator implicit by exact diagonalisation,
+advection explicit), :meth:`ABPHarmonic3D.steady_state` (sparse LU for 1D-like grids, GMRES preconditioned by
+the exact diffusion + angular inverse for 3D grids). py-pde's own solvers work through
+:meth:`ABPHarmonic3D.make_evolution_rate` (numba backend) and ``evolution_rate`` (sparse numpy reference).
+
+Data layout: a :class:`pde.FieldCollection` of ``(L+1)^2`` :class:`pde.ScalarField` labelled ``c_l_m``,
+data ``(N, nx, ny, nz)``; the sparse operator acts on ``data.ravel()``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import NamedTuple
+
+import numpy as np
+import pde
+import scipy.fft as sfft
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numba import prange
+from scipy.special import sph_harm_y
+
+from particles._jit import jit
+
+from ..numerics.fv import LinearFV, pinned_null_vector
+
+__all__ = [
+    "ABPHarmonic3D",
+    "Couplings",
+    "coupling_matrices",
+    "coupling_matrices_quadrature",
+    "make_grid",
+    "make_state",
+    "mode_index",
+    "modes",
+    "project_orientation",
+    "real_sph_harm",
+]
+
+_BOUNDARIES = ("periodic", "wall")
+
+
+# ---------------------------------------------------------------------------------------------- harmonics
+def _check_order(L) -> int:
+    if isinstance(L, bool) or not isinstance(L, (int, np.integer)) or L < 1:
+        raise ValueError(f"L (truncation order) must be an integer >= 1, got {L!r}")
+    return int(L)
+
+
+def mode_index(l: int, m: int) -> int:
+    """Position ``l^2 + l + m`` of ``c_lm`` in the coefficient vector."""
+    if not (l >= 0 and -l <= m <= l):
+        raise ValueError(f"need l >= 0 and |m| <= l, got l={l!r}, m={m!r}")
+    return l * l + l + m
+
+
+def modes(L: int) -> list[tuple[int, int]]:
+    """``[(l, m)]`` in storage order, ``(L+1)^2`` entries."""
+    return [(l, m) for l in range(_check_order(L) + 1) for m in range(-l, l + 1)]
+
+
+def _real_from_complex(L: int) -> np.ndarray:
+    """``U`` with ``Y^real_k = sum_q U_kq Y^complex_q`` (complex ones with the Condon-Shortley phase):
+    ``Y_l,m = ((-1)^m Y_l^m + Y_l^-m)/sqrt 2``, ``Y_l,-m = ((-1)^m Y_l^m - Y_l^-m)/(i sqrt 2)`` (m > 0)."""
+    n = (L + 1) ** 2
+    u = np.zeros((n, n), complex)
+    s = 1 / math.sqrt(2)
+    for l in range(L + 1):
+        u[mode_index(l, 0), mode_index(l, 0)] = 1.0
+        for m in range(1, l + 1):
+            sg = (-1.0) ** m
+            u[mode_index(l, m), mode_index(l, m)] = sg * s
+            u[mode_index(l, m), mode_index(l, -m)] = s
+            u[mode_index(l, -m), mode_index(l, m)] = sg * s / 1j
+            u[mode_index(l, -m), mode_index(l, -m)] = -s / 1j
+    return u
+
+
+def real_sph_harm(L: int, theta, phi, derivative: bool = False):
+    """Real orthonormal harmonics ``Y_lm(theta, phi)``, shape ``(N,) + shape(theta)`` (theta from +z).
+
+    With ``derivative=True`` also ``(d_theta Y, d_phi Y)``, each of the same shape. From scipy's complex
+    ``sph_harm_y`` (independent of the recursions used by :func:`coupling_matrices`)."""
+    L = _check_order(L)
+    theta, phi = np.broadcast_arrays(np.asarray(theta, float), np.asarray(phi, float))
+    ls = np.array([l for l, _ in modes(L)])[(...,) + (None,) * theta.ndim]
+    ms = np.array([m for _, m in modes(L)])[(...,) + (None,) * theta.ndim]  # complex Y_l^m in the same order
+    u = _real_from_complex(L)
+    if not derivative:
+        yc = sph_harm_y(ls, ms, theta[None], phi[None])
+        return np.real(np.tensordot(u, yc, axes=1))
+    yc, grad = sph_harm_y(ls, ms, theta[None], phi[None], diff_n=1)
+    return tuple(np.real(np.tensordot(u, f, axes=1)) for f in (yc, grad[..., 0], grad[..., 1]))
+
+
+class Couplings(NamedTuple):
+    """Exact p-operators on the coefficients of order ``L`` (``N = (L+1)^2``), each ``(N, N)`` unless stated.
+
+    ``A[a] = <Y_j p_a Y_k>`` (3, N, N); ``G[a] = <Y_j (p x grad_p)_a Y_k>`` (3, N, N);
+    ``laplacian = <Y_j lap_p Y_k> = diag(-l(l+1))``; ``heavy``: matrix of ``-grad_p . [(z_hat - p_z p) c]``."""
+
+    A: np.ndarray
+    G: np.ndarray
+    laplacian: np.ndarray
+    heavy: np.ndarray
+
+
+def coupling_matrices(L: int) -> Couplings:
+    """Closed forms: ``p_z Y_lm = a_lm Y_l+1,m + a_l-1,m Y_l-1,m``, ``a_lm = sqrt(((l+1)^2 - m^2)/((2l+1)(2l+3)))``;
+    ``G = i L`` from the ladder operators ``L_+- Y_l^m = sqrt(l(l+1) - m(m +- 1)) Y_l^(m+-1)`` in the complex
+    basis, rotated to the real one; ``A_x = [A_z, G_y]``, ``A_y = [G_x, A_z]`` (from ``G_y p_z = -p_x``,
+    ``G_x p_z = p_y``; exact under truncation since G keeps l); ``H = A_z + (A_z Lambda - Lambda A_z)/2``."""
+    L = _check_order(L)
+    n = (L + 1) ** 2
+    az = np.zeros((n, n))
+    for l in range(L):
+        for m in range(-l, l + 1):
+            a = math.sqrt(((l + 1) ** 2 - m * m) / ((2 * l + 1) * (2 * l + 3)))
+            az[mode_index(l + 1, m), mode_index(l, m)] = az[mode_index(l, m), mode_index(l + 1, m)] = a
+    lp = np.zeros((n, n), complex)
+    lm = np.zeros((n, n), complex)
+    lz = np.zeros((n, n), complex)
+    for l in range(L + 1):
+        for m in range(-l, l + 1):
+            k = mode_index(l, m)
+            lz[k, k] = m
+            if m < l:
+                lp[mode_index(l, m + 1), k] = math.sqrt(l * (l + 1) - m * (m + 1))
+            if m > -l:
+                lm[mode_index(l, m - 1), k] = math.sqrt(l * (l + 1) - m * (m - 1))
+    u = _real_from_complex(L)
+    g = []
+    for op in ((lp + lm) / 2, (lp - lm) / 2j, lz):
+        gr = np.conj(u) @ (1j * op) @ u.T
+        g.append(np.real(gr))
+    gx, gy, gz = g
+    ax = az @ gy - gy @ az
+    ay = gx @ az - az @ gx
+    lap = np.array([-l * (l + 1.0) for l, _ in modes(L)])
+    heavy = az + (az * lap[None, :] - lap[:, None] * az) / 2
+    return Couplings(np.array([ax, ay, az]), np.array(g), np.diag(lap), heavy)
+
+
+def coupling_matrices_quadrature(L: int, n_theta: int | None = None, n_phi: int | None = None) -> Couplings:
+    """The same matrices by Gauss-Legendre (in cos theta) x trapezoid (in phi) quadrature of the integrands
+    with scipy's harmonics and their derivatives; exact for these band-limited integrands (degree <= 2L+2)
+    with the default ``n_theta = L + 3``, ``n_phi = 2L + 4`` (any more points give the same numbers).
+
+    Uses ``p . grad Y = 0``, ``(z - p_z p) . grad Y = -sin(theta) d_theta Y`` and
+    ``p x grad Y = phi_hat d_theta Y - theta_hat d_phi Y/sin(theta)``."""
+    L = _check_order(L)
+    n_theta = L + 3 if n_theta is None else n_theta
+    n_phi = 2 * L + 4 if n_phi is None else n_phi
+    x, wx = np.polynomial.legendre.leggauss(n_theta)
+    th = np.arccos(x)
+    ph = 2 * np.pi * np.arange(n_phi) / n_phi
+    th, ph = np.meshgrid(th, ph, indexing="ij")
+    w = np.broadcast_to(wx[:, None] * (2 * np.pi / n_phi), th.shape)
+    y, dth, dph = real_sph_harm(L, th, ph, derivative=True)
+    st, ct, sp_, cp = np.sin(th), np.cos(th), np.sin(ph), np.cos(ph)
+    p = np.array([st * cp, st * sp_, ct])
+    e_th = np.array([ct * cp, ct * sp_, -st])
+    e_ph = np.array([-sp_, cp, np.zeros_like(ph)])
+
+    def inner(f, g_):  # <f_j g_k> over the sphere
+        return np.einsum("jab,kab,ab->jk", f, g_, w)
+
+    a = np.array([inner(y, p[c] * y) for c in range(3)])
+    cross = e_ph[:, None] * dth[None] - e_th[:, None] * (dph / st)[None]  # (3, N, ...) = p x grad Y
+    g = np.array([inner(y, cross[c]) for c in range(3)])
+    heavy = inner(-st * dth, y)  # <((z - p_z p).grad Y_j) Y_k> = <Y_j (-div((z - p_z p) Y_k))>
+    lap = -(inner(dth, dth) + inner(dph / st, dph / st))  # <Y_j lap Y_k> = -<grad Y_j . grad Y_k>
+    return Couplings(a, g, lap, heavy)
+
+
+def project_orientation(L: int, f, n_theta: int | None = None, n_phi: int | None = None) -> np.ndarray:
+    """Coefficients ``f_lm = Int Y_lm(p) f(p) dp`` (N,) of a function of the orientation, by Gauss-Legendre x
+    trapezoid quadrature (exact for band-limited f of degree < min(2 n_theta, n_phi) - L; defaults
+    ``n_theta = max(2L + 2, 48)``, ``n_phi = 2 n_theta``). ``f`` takes ``p`` of shape (3, ...) and returns (...)."""
+    L = _check_order(L)
+    n_theta = max(2 * L + 2, 48) if n_theta is None else int(n_theta)
+    n_phi = 2 * n_theta if n_phi is None else int(n_phi)
+    x, wx = np.polynomial.legendre.leggauss(n_theta)
+    th, ph = np.meshgrid(np.arccos(x), 2 * np.pi * np.arange(n_phi) / n_phi, indexing="ij")
+    p = np.array([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)])
+    vals = np.asarray(f(p), float)
+    if vals.shape != th.shape:
+        raise ValueError(f"f must map p of shape {p.shape} to values of shape {th.shape}, got {vals.shape}")
+    w = wx[:, None] * (2 * np.pi / n_phi)
+    return np.einsum("jab,ab->j", real_sph_harm(L, th, ph), vals * w)
+
+
+# ---------------------------------------------------------------------------------------------- grid, state
+def make_grid(bounds, shape, boundaries=("wall", "wall", "wall")) -> pde.CartesianGrid:
+    """Cartesian grid over (x, y, z); ``bounds = ((x0, x1), (y0, y1), (z0, z1))``, ``shape = (nx, ny, nz)``
+    (a periodic axis may have a single cell), ``boundaries`` per axis ``"periodic"`` or ``"wall"`` (no flux)."""
+    if len(shape) != 3 or len(bounds) != 3 or len(boundaries) != 3:
+        raise ValueError("bounds, shape and boundaries need one entry per axis (x, y, z)")
+    for b in boundaries:
+        if b not in _BOUNDARIES:
+            raise ValueError(f"boundaries must each be one of {_BOUNDARIES}, got {b!r}")
+    per = [b == "periodic" for b in boundaries]
+    for n, p in zip(shape, per):
+        if int(n) != n or n < (1 if p else 2):
+            raise ValueError(f"shape entries must be integers >= 2 (>= 1 on a periodic axis), got {tuple(shape)}")
+    for lo, hi in bounds:
+        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+            raise ValueError(f"bounds must be finite pairs (low, high) with high > low, got {bounds!r}")
+    return pde.CartesianGrid([tuple(map(float, b)) for b in bounds], [int(n) for n in shape], periodic=per)
+
+
+def make_state(grid: pde.CartesianGrid, L: int, data=None) -> pde.FieldCollection:
+    """FieldCollection of the ``(L+1)^2`` coefficient fields ``c_l_m`` (data ``(N, nx, ny, nz)``, zero if None)."""
+    L = _check_order(L)
+    n = (L + 1) ** 2
+    if data is not None:
+        data = np.asarray(data, float)
+        if data.shape != (n,) + tuple(grid.shape):
+            raise ValueError(f"data must have shape {(n,) + tuple(grid.shape)}, got {data.shape}")
+    return pde.FieldCollection([pde.ScalarField(grid, 0.0 if data is None else data[j], label=f"c_{l}_{m}")
+                                for j, (l, m) in enumerate(modes(L))])
+
+
+# ---------------------------------------------------------------------------------------------- kernel
+@jit(inline="always")
+def _slab(c, i, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out):
+    """One x-slab of :func:`_rhs_parallel`."""
+    n, nx, ny, nz = c.shape
+    im = i - 1 if i > 0 else nx - 1
+    ip = i + 1 if i < nx - 1 else 0
+    acc = np.empty(nz)
+    for j in range(ny):
+        jm = j - 1 if j > 0 else ny - 1
+        jp = j + 1 if j < ny - 1 else 0
+        for r in range(n):
+            for k in range(nz):
+                acc[k] = 0.0
+            for q in range(bcols.shape[1]):
+                s = bcols[r, q]
+                b = bvals[r, q]
+                for k in range(nz):
+                    acc[k] += b * c[s, i, j, k]
+            for q in range(xcols.shape[1]):
+                s = xcols[r, q]
+                a_self = xr[i, r, q] - xl[i + 1, r, q]
+                a_lo = xl[i, r, q]
+                a_hi = -xr[i + 1, r, q]
+                for k in range(nz):
+                    acc[k] += a_self * c[s, i, j, k] + a_lo * c[s, im, j, k] + a_hi * c[s, ip, j, k]
+            for q in range(ycols.shape[1]):
+                s = ycols[r, q]
+                a_self = yr[j, r, q] - yl[j + 1, r, q]
+                a_lo = yl[j, r, q]
+                a_hi = -yr[j + 1, r, q]
+                for k in range(nz):
+                    acc[k] += a_self * c[s, i, j, k] + a_lo * c[s, i, jm, k] + a_hi * c[s, i, jp, k]
+            for q in range(zcols.shape[1]):
+                s = zcols[r, q]
+                zlq = zl[r, q]
+                zrq = zr[r, q]
+                # k = 0 and k = nz - 1 wrap (their wall faces carry zero coefficients)
+                acc[0] += ((zrq[0] - zlq[1]) * c[s, i, j, 0] + zlq[0] * c[s, i, j, nz - 1]
+                           - zrq[1] * c[s, i, j, 1 % nz])
+                for k in range(1, nz - 1):
+                    acc[k] += ((zrq[k] - zlq[k + 1]) * c[s, i, j, k] + zlq[k] * c[s, i, j, k - 1]
+                               - zrq[k + 1] * c[s, i, j, k + 1])
+                if nz > 1:
+                    k = nz - 1
+                    acc[k] += ((zrq[k] - zlq[k + 1]) * c[s, i, j, k] + zlq[k] * c[s, i, j, k - 1]
+                               - zrq[k + 1] * c[s, i, j, 0])
+            for k in range(nz):
+                out[r, i, j, k] = acc[k]
+
+
+@jit(parallel=True)
+def _rhs_parallel(c, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out):
+    """``out = B c - sum_a (Phi_a(f+1) - Phi_a(f))/h_a`` per cell, ``Phi(f) = M^L_f c_(f-1) + M^R_f c_f``.
+
+    The face matrices are pre-divided by h, zero on wall faces (so wrapped neighbours never contribute there),
+    and stored row-wise as (column, value) lists: ``xcols (N, K)``, ``xl, xr (nx+1, N, K)``, likewise y;
+    z as ``zl, zr (N, K, nz+1)`` so that the innermost (contiguous) loop runs along z. Threads over x slabs."""
+    for i in prange(c.shape[1]):
+        _slab(c, i, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out)
+
+
+@jit
+def _rhs_serial(c, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out):
+    """:func:`_rhs_parallel` on one thread (small states: no thread start-up, no waiting on a busy core)."""
+    for i in range(c.shape[1]):
+        _slab(c, i, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out)
+
+
+_PARALLEL_MIN_SIZE = 1 << 18  # unknowns; below, one thread is as fast (2 shared cores: ~4 ms to wake a busy one)
+
+
+def _rhs_kernel(c, *args):
+    (_rhs_parallel if c.size >= _PARALLEL_MIN_SIZE else _rhs_serial)(c, *args)
+
+
+def _ell(mats, tol=0.0):
+    """Row-wise (column, value) packing of a stack of (N, N) matrices sharing one pattern: ``cols (N, K)``,
+    ``vals (F, N, K)``; padding entries have value 0 (column = the row)."""
+    mats = np.asarray(mats, float)
+    mask = np.any(np.abs(mats) > tol, axis=tuple(range(mats.ndim - 2)))
+    n = mask.shape[0]
+    k = max(1, int(mask.sum(axis=1).max()))
+    cols = np.tile(np.arange(n)[:, None], (1, k))
+    vals = np.zeros(mats.shape[:-2] + (n, k))
+    for r in range(n):
+        cs = np.flatnonzero(mask[r])
+        cols[r, :cs.size] = cs
+        vals[..., r, :cs.size] = mats[..., r, cs]
+    return cols.astype(np.int64), vals
+
+
+# ---------------------------------------------------------------------------------------------- PDE
+class ABPHarmonic3D(LinearFV, pde.PDEBase):
+    """Active Brownian spheres in 3D, orientation in real spherical harmonics up to order L (module docstring).
+
+    Args:
+        fluid: geometry with the one-body mobilities ``mu_t`` [velocity/force], ``mu_r`` [angular
+            velocity/torque] (e.g. :class:`particles.Unbounded`).
+        L: truncation order >= 1 (``(L+1)^2`` coefficient fields).
+        kT: thermal energy > 0. v0: self-propulsion speed along p [length/time].
+        trap_stiffness: k >= 0 of the harmonic trap about ``trap_centre`` (3,) [force/length].
+        weight: buoyant weight w (force ``-w z_hat``); force: constant (3,) force.
+        T0: bottom-heavy torque ``T0 p x z_hat`` [energy]; torque: constant (3,) torque.
+        scheme: ``"upwind"`` (characteristic upwinding, order 1) or ``"central"`` (order 2).
+    """
+
+    check_implementation = False  # compared explicitly in the tests
+
+    def __init__(self, fluid, *, L: int, kT: float, v0: float = 0.0, trap_stiffness: float = 0.0,
+                 trap_centre=(0.0, 0.0, 0.0), weight: float = 0.0, force=(0.0, 0.0, 0.0), T0: float = 0.0,
+                 torque=(0.0, 0.0, 0.0), scheme: str = "upwind"):
+        super().__init__()
+        self.L = _check_order(L)
+        self.n_modes = (self.L + 1) ** 2
+        kT = float(kT)
+        if not (math.isfinite(kT) and kT > 0):
+            raise ValueError(f"kT must be a positive finite number (0 < kT < inf), got {kT!r}")
+        if scheme not in ("upwind", "central"):
+            raise ValueError(f"scheme must be 'upwind' or 'central', got {scheme!r}")
+        if not (math.isfinite(trap_stiffness) and trap_stiffness >= 0):
+            raise ValueError(f"trap_stiffness must be finite and >= 0, got {trap_stiffness!r}")
+        for name, val in (("v0", v0), ("weight", weight), ("T0", T0)):
+            if not math.isfinite(float(val)):
+                raise ValueError(f"{name} must be a finite number, got {val!r}")
+        vecs = {}
+        for name, val in (("trap_centre", trap_centre), ("force", force), ("torque", torque)):
+            arr = np.asarray(val, float)
+            if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+                raise ValueError(f"{name} must be a finite 3-vector, got {val!r}")
+            vecs[name] = arr
+        self.mu_t, self.mu_r = float(fluid.mu_t), float(fluid.mu_r)
+        self.kT, self.v0 = kT, float(v0)
+        self.D_t, self.D_r = kT * self.mu_t, kT * self.mu_r
+        self.k, self.weight, self.T0 = float(trap_stiffness), float(weight), float(T0)
+        self.centre, self.force, self.torque = vecs["trap_centre"], vecs["force"], vecs["torque"]
+        self.scheme = scheme
+        self.couplings = coupling_matrices(self.L)
+        cp = self.couplings
+        self.angular = (self.D_r * cp.laplacian + self.mu_r * self.T0 * cp.heavy
+                        - self.mu_r * np.einsum("a,aij->ij", self.torque, cp.G))
+        self._eig = [np.linalg.eigh(cp.A[a]) for a in range(3)]
+        self._cache: dict = {}
+
+    # ------------------------------------------------------------------ operator data
+    def _check_state(self, state):
+        if not isinstance(state, pde.FieldCollection) or len(state) != self.n_modes:
+            raise ValueError(f"state must be a pde.FieldCollection of (L+1)^2 = {self.n_modes} ScalarFields "
+                             "(use smolu.models.harmonic3d.make_state)")
+        self._check_grid(state.grid)
+
+    @staticmethod
+    def _check_grid(grid):
+        if not isinstance(grid, pde.CartesianGrid) or grid.num_axes != 3:
+            raise ValueError("grid must be a 3-axis pde.CartesianGrid over (x, y, z); use smolu.models.harmonic3d.make_grid")
+
+    def face_velocity(self, axis: int, xf) -> np.ndarray:
+        """``u = mu_T F_axis`` at the face positions ``xf`` along ``axis`` (the forces are separable)."""
+        f = -self.k * (np.asarray(xf, float) - self.centre[axis]) + self.force[axis]
+        if axis == 2:
+            f = f - self.weight
+        return self.mu_t * f
+
+    def face_matrices(self, grid, axis: int, scheme: str | None = None, diffusion: bool = True):
+        """``(M^L, M^R)``, each ``(n_axis + 1, N, N)``: the face flux ``Phi_f = M^L_f c_(f-1) + M^R_f c_f``
+        (not divided by h), with the translational diffusion unless ``diffusion=False``; zero on wall faces; on a
+        periodic axis face n is face 0. ``scheme`` defaults to the equation's."""
+        scheme = self.scheme if scheme is None else scheme
+        lo = grid.axes_bounds[axis][0]
+        n, h = grid.shape[axis], grid.discretization[axis]
+        per = grid.periodic[axis]
+        xf = lo + h * np.arange(n + 1)
+        u = self.face_velocity(axis, xf)
+        if per and self.k > 0:
+            raise ValueError("a harmonic trap needs no-flux walls on every axis (boundaries 'wall')")
+        if per:
+            u[-1] = u[0]
+        a = self.couplings.A[axis]
+        eye = np.eye(self.n_modes)
+        if scheme == "central":
+            m = self.v0 * a[None] + u[:, None, None] * eye
+            ml, mr = 0.5 * m, 0.5 * m
+        else:
+            lam, q = self._eig[axis]
+            s = self.v0 * lam[None, :] + u[:, None]
+            ml = np.einsum("ik,fk,jk->fij", q, np.maximum(s, 0.0), q)
+            mr = np.einsum("ik,fk,jk->fij", q, np.minimum(s, 0.0), q)
+            # exact zeros of the symmetry-blocked structure come out of eigh as ~1e-17: restore them
+            for mm in (ml, mr):
+                mm[np.abs(mm) < 1e-14 * max(1.0, np.abs(s).max())] = 0.0
+        if diffusion:
+            ml = ml + (self.D_t / h) * eye
+            mr = mr - (self.D_t / h) * eye
+        if not per:
+            ml[[0, -1]] = 0.0
+            mr[[0, -1]] = 0.0
+        return ml, mr
+
+    def _data(self, grid):
+        key = (id(grid), tuple(grid.shape), tuple(map(tuple, grid.axes_bounds)), tuple(grid.periodic))
+        if key not in self._cache:
+            self._cache.clear()
+            self._check_grid(grid)
+            faces = [self.face_matrices(grid, a) for a in range(3)]
+            self._check_resolution(grid)
+            self._cache[key] = {"faces": faces}
+        return self._cache[key]
+
+    def _check_resolution(self, grid):
+        """Warn when the spacing exceeds the smallest length of the density, ``max(v0/D_R, sqrt(D_T/D_R))`` (as
+        :mod:`smolu.models.abp2d`), or when the central scheme's cell Peclet number ``max|v0 lambda + u| h/(2 D_T)``
+        exceeds 1."""
+        if self.v0 != 0:
+            length = max(abs(self.v0) / self.D_r, math.sqrt(self.D_t / self.D_r))
+            h = max(d for d, n in zip(grid.discretization, grid.shape) if n > 1) if max(grid.shape) > 1 else 0.0
+            if h > length:
+                warnings.warn(f"grid spacing h = {h:.3g} does not resolve the persistence length: max(v0/D_R, "
+                              f"sqrt(D_T/D_R)) = {length:.3g}; use h < {length:.3g}", stacklevel=4)
+        if self.scheme == "central":
+            pe = max((self._max_speed(grid, a) * grid.discretization[a] / (2 * self.D_t)
+                      for a in range(3) if grid.shape[a] > 1), default=0.0)
+            if pe > 1:
+                warnings.warn(f"cell Peclet number max|v0 lambda + mu_T F| h/(2 D_T) = {pe:.3g} > 1: the central "
+                              "scheme may oscillate; refine the grid or use scheme='upwind'", stacklevel=4)
+
+    def _max_speed(self, grid, axis):
+        lo = grid.axes_bounds[axis][0]
+        n, h = grid.shape[axis], grid.discretization[axis]
+        u = self.face_velocity(axis, lo + h * np.arange(n + 1))
+        lam = self._eig[axis][0]
+        return float(np.abs(self.v0 * lam[None, :] + u[:, None]).max())
+
+    def angular_rate(self) -> float:
+        """Smallest ``r`` with ``|1 + mu/r| <= 1`` for every eigenvalue mu of the angular matrix B: explicit Euler
+        on the angular part alone is stable for ``dt <= 1/r`` (``r = max |mu|^2/(2 |Re mu|)``)."""
+        if "_angular_rate" not in self.__dict__:
+            mu = np.linalg.eigvals(self.angular)
+            mu = mu[np.abs(mu) > 1e-12 * max(1.0, np.abs(mu).max())]
+            if np.any(mu.real >= 0):  # pragma: no cover - D_R > 0 damps every l >= 1 mode
+                raise ValueError("the angular operator has undamped modes; explicit stepping is unstable")
+            self.__dict__["_angular_rate"] = float(np.max(np.abs(mu) ** 2 / (2 * np.abs(mu.real)), initial=0.0))
+        return self.__dict__["_angular_rate"]
+
+    def advection_dt(self, grid) -> float:
+        """Explicit bound of the advective part alone, ``dt sum_a max|v0 lambda + u_a|/h_a <= 1`` (IMEX limit)."""
+        self._data(grid)
+        rate = sum(self._max_speed(grid, a) / grid.discretization[a] for a in range(3) if grid.shape[a] > 1)
+        return 1.0 / rate if rate > 0 else math.inf
+
+    def stable_dt(self, grid) -> float:
+        """Largest explicit-Euler step: ``dt [sum_a (max|v0 lambda + u_a|/h_a + 2 D_T/h_a^2) + r_B] <= 1``
+        (characteristic upwind bound per axis plus :meth:`angular_rate`)."""
+        self._data(grid)
+        rate = self.angular_rate()
+        for a in range(3):
+            if grid.shape[a] > 1 or not grid.periodic[a]:
+                h = grid.discretization[a]
+                rate += self._max_speed(grid, a) / h + 2 * self.D_t / h**2
+        return 1.0 / rate
+
+    def matrix(self, grid) -> sp.csr_matrix:
+        """The whole linear operator as a sparse matrix on ``state.data.ravel()`` (numpy reference; cached)."""
+        d = self._data(grid)
+        if "matrix" not in d:
+            d["matrix"] = self._assemble(grid, d["faces"])
+        return d["matrix"]
+
+    def _assemble(self, grid, faces):
+        """COO assembly: for every face f of every axis, cell L = f-1 loses ``Phi_f/h``, cell R = f gains it."""
+        shape = tuple(grid.shape)
+        ncell = int(np.prod(shape))
+        n = self.n_modes
+        cell = np.arange(ncell).reshape(shape)
+        rows, cols, vals = [], [], []
+        bi, bj = np.nonzero(self.angular)
+        for r, s in zip(bi, bj):
+            rows.append(r * ncell + cell.ravel())
+            cols.append(s * ncell + cell.ravel())
+            vals.append(np.full(ncell, self.angular[r, s]))
+        for axis in range(3):
+            ml, mr = faces[axis]
+            na, h = shape[axis], grid.discretization[axis]
+            for f in range(na if grid.periodic[axis] else na + 1):
+                if not (np.any(ml[f]) or np.any(mr[f])):
+                    continue
+                left = np.take(cell, (f - 1) % na, axis=axis).ravel()
+                right = np.take(cell, f % na, axis=axis).ravel()
+                for mat, src in ((ml[f], left), (mr[f], right)):
+                    ii, jj = np.nonzero(mat)
+                    for r, s in zip(ii, jj):
+                        v = mat[r, s] / h
+                        rows += [r * ncell + left, r * ncell + right]
+                        cols += [s * ncell + src, s * ncell + src]
+                        vals += [np.full(left.size, -v), np.full(left.size, v)]
+        m = n * ncell
+        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, m))
+
+    # ------------------------------------------------------------------ py-pde interface
+    def _kernel_args(self, grid, part: str = "full"):
+        """Packed operands of :func:`_rhs_kernel`: the whole operator (``part="full"``) or only the upwinded
+        advection (``"advection"``, the explicit part of :meth:`evolve_imex`)."""
+        d = self._data(grid)
+        if part not in d:
+            if part == "full":
+                faces, ang = d["faces"], self.angular
+            else:
+                faces = [self.face_matrices(grid, a, scheme="upwind", diffusion=False) for a in range(3)]
+                ang = np.zeros_like(self.angular)
+            bcols, bvals = _ell(ang)
+            args = [bcols, bvals]
+            for axis in range(3):
+                ml, mr = faces[axis]
+                h = grid.discretization[axis]
+                cols, vals = _ell(np.stack([ml, mr]) / h)
+                vl, vr = vals[0], vals[1]
+                if axis == 2:
+                    vl, vr = np.ascontiguousarray(np.moveaxis(vl, 0, -1)), np.ascontiguousarray(np.moveaxis(vr, 0, -1))
+                args += [cols, vl, vr]
+            d[part] = tuple(args)
+        return d[part]
+
+    def make_evolution_rate(self, state, backend=None):
+        """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel, parallel over x)."""
+        self._check_state(state)
+        args = self._kernel_args(state.grid)
+
+        def rhs(data, t=0.0):
+            out = np.empty_like(data)
+            _rhs_kernel(data, *args, out)
+            return out
+
+        return rhs
+
+    def _advection_rate(self, grid):
+        args = self._kernel_args(grid, "advection")
+
+        def rhs(data):
+            out = np.empty_like(data)
+            _rhs_kernel(data, *args, out)
+            return out
+
+        return rhs
+
+    # ------------------------------------------------------------------ solvers
+    def validate_initial(self, state) -> None:
+        """Refuse non-finite coefficients and a negative density ``rho = sqrt(4 pi) c_00``."""
+        self._check_state(state)
+        if not np.all(np.isfinite(state.data)):
+            raise ValueError("initial state must be finite (a coefficient field holds NaN or inf)")
+        rho = state.data[0]
+        if np.any(rho < 0):
+            raise ValueError(f"initial density rho = sqrt(4 pi) c_00 must be non-negative; min is "
+                             f"{math.sqrt(4 * math.pi) * rho.min():.3g}")
+
+    def evolve(self, state, t_range: float, dt: float):
+        """Explicit Euler with the compiled right-hand side up to exactly ``t_range`` (the step is shortened
+        to ``t_range / ceil(t_range/dt)``); refuses ``dt`` above :meth:`stable_dt`."""
+        self.validate_initial(state)
+        bound = self.stable_dt(state.grid)
+        if not (t_range > 0 and dt > 0):
+            raise ValueError(f"t_range and dt must be > 0, got t_range={t_range!r}, dt={dt!r}")
+        if dt > bound:
+            raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound stable_dt = {bound:.4g} of this "
+                             "grid and PDE")
+        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
+        dt = t_range / n_steps
+        rhs = self.make_evolution_rate(state)
+        c = state.data.copy()
+        for _ in range(n_steps):
+            c += dt * rhs(c)
+        out = state.copy()
+        out.data[...] = c
+        return out
+
+    def _implicit_solver(self, grid, dt):
+        """``(I - dt (D_T lap_h + B))^(-1)`` on data ``(N, nx, ny, nz)``. The FV Laplacian is diagonal in DCT-II
+        modes on wall axes and DFT modes on periodic ones, ``lambda = -(4 D_T/h^2) sin^2(pi k/(2n))`` resp.
+        ``sin^2(pi k/n)``; per spatial mode the angular system ``((1 - dt lambda) I - dt B) x = y`` is solved
+        through the complex Schur form ``B = Z T Z^H`` by back substitution (unitary Z, no eigenvector
+        conditioning), or by division when B is diagonal (no torques)."""
+        shape = tuple(grid.shape)
+        lam = np.zeros(shape)
+        for axis, (n, h, per) in enumerate(zip(shape, grid.discretization, grid.periodic)):
+            k = np.arange(n)
+            l1 = -(4 * self.D_t / h**2) * np.sin(np.pi * k / (n if per else 2 * n)) ** 2
+            lam = lam + l1.reshape([n if a == axis else 1 for a in range(3)])
+        d = (1.0 - dt * lam).ravel()
+        nm = self.n_modes
+        per = grid.periodic
+        walls = tuple(a + 1 for a in range(3) if not per[a])
+        pers = tuple(a + 1 for a in range(3) if per[a])
+        b = self.angular
+        diagonal = not np.any(b - np.diag(np.diag(b)))
+        if diagonal:
+            inv = 1.0 / (d[None, :] - dt * np.diag(b)[:, None])
+        else:
+            t_s, z = sla.schur(b.astype(complex), output="complex")
+            zh = np.ascontiguousarray(z.conj().T)
+            shift = d[None, :] - dt * np.diag(t_s)[:, None]  # (N, M)
+
+        def solve(rhs):
+            y = sfft.dctn(rhs, type=2, axes=walls, norm="ortho") if walls else rhs
+            if pers:
+                y = sfft.fftn(y, axes=pers)
+            y = y.reshape(nm, -1)
+            if diagonal:
+                x = y * inv
+            else:
+                w = zh @ y
+                x = np.empty_like(w)
+                for i in range(nm - 1, -1, -1):
+                    x[i] = (w[i] + dt * (t_s[i, i + 1:] @ x[i + 1:])) / shift[i]
+                x = z @ x
+            x = x.reshape((nm,) + shape)
+            if pers:
+                x = sfft.ifftn(x, axes=pers)
+            x = np.real(x) if np.iscomplexobj(x) else x
+            return sfft.idctn(x, type=2, axes=walls, norm="ortho") if walls else x
+
+        return solve
+
+    def evolve_imex(self, state, t_range: float, dt: float):
+        """IMEX Euler ``(I - dt (D_T lap_h + B)) c^(n+1) = c^n + dt L_A c^n``: translational diffusion and the
+        whole angular operator B implicit (exact diagonalisation, no factorisation), the characteristic-upwind
+        advection L_A (self-propulsion and forces) explicit; both parts conserve mass, so does the step.
+        Always upwinds L_A, whatever ``scheme`` (central explicit advection is unstable without the diffusion
+        it treats implicitly). Refuses ``dt`` above :meth:`advection_dt`."""
+        self.validate_initial(state)
+        grid = state.grid
+        bound = self.advection_dt(grid)
+        if not (t_range > 0 and dt > 0):
+            raise ValueError(f"t_range and dt must be > 0, got t_range={t_range!r}, dt={dt!r}")
+        if dt > bound:
+            raise ValueError(f"dt = {dt:g} exceeds the advective stability bound advection_dt = {bound:.4g} of the "
+                             "IMEX step")
+        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
+        dt = t_range / n_steps
+        l_adv = self._advection_rate(grid)
+        solve = self._implicit_solver(grid, dt)
+        c = state.data.copy()
+        for _ in range(n_steps):
+            c = solve(c + dt * l_adv(c))
+        out = state.copy()
+        out.data[...] = c
+        return out
+
+    def steady_state(self, grid, mass: float = 1.0, method: str = "auto", tol: float = 1e-11,
+                     maxiter: int = 2000):
+        """Stationary state of total ``mass`` (a FieldCollection).
+
+        ``method="direct"``: null vector of :meth:`matrix` with ``c_00`` pinned in one cell (its row replaced by
+        the identity, as :func:`smolu.numerics.fv.steady_state`), sparse LU (SuperLU). Fast for 1D- and 2D-like grids; a
+        3D grid fills in badly (12^3 cells x 9 modes: 10 s, 16^3 x 9: 330 s).
+        ``method="iterative"``: GMRES on ``tau S M c + e (m . c) = e``, where ``M`` is the operator (compiled
+        kernel), ``S = (I - tau (D_T lap_h + B))^(-1)`` the exact inverse of the diffusive and angular part
+        (:meth:`_implicit_solver`, DCT/FFT + Schur; ``tau`` the crossing time ``l / max|v0 lambda + u|`` of the
+        longest resolved side l),
+        ``m . c`` the mass and ``e`` an isotropic uniform state of unit mass. The rank-one term removes the null
+        space: its solution has ``m . c = 1`` and ``S M c = 0``, i.e. ``M c = 0`` (S is invertible and keeps
+        mass). Convergence (relative residual ``tol``) hardly depends on the grid spacing: the preconditioned
+        operator is the identity plus the advection relative to diffusion. ``"auto"``: direct when at most one
+        axis has more than 4 cells (1D problems) or below 4000 unknowns, else iterative.
+        """
+        if method not in ("auto", "direct", "iterative"):
+            raise ValueError(f"method must be 'auto', 'direct' or 'iterative', got {method!r}")
+        self._check_grid(grid)
+        shape = tuple(grid.shape)
+        ncell = int(np.prod(shape))
+        vol = float(np.prod(grid.discretization))
+        if method == "auto":
+            small = self.n_modes * ncell <= 4000 or sum(n > 4 for n in shape) <= 1
+            method = "direct" if small else "iterative"
+        c = self._steady_direct(grid) if method == "direct" else self._steady_iterative(grid, tol, maxiter)
+        c = c.reshape((self.n_modes,) + shape)
+        total = math.sqrt(4 * math.pi) * c[0].sum() * vol
+        return make_state(grid, self.L, c * (mass / total))
+
+    def _steady_direct(self, grid):
+        shape = tuple(grid.shape)  # pinned: c_00 in the centre cell (the first prod(shape) entries are c_00)
+        return pinned_null_vector(self.matrix(grid), shape, cells=int(np.prod(shape)))
+
+    def _steady_iterative(self, grid, tol, maxiter):
+        shape = tuple(grid.shape)
+        full = (self.n_modes,) + shape
+        size = int(np.prod(full))
+        ncell = int(np.prod(shape))
+        vol = float(np.prod(grid.discretization))
+        resolved = [a for a in range(3) if shape[a] > 1]
+        side = max((grid.axes_bounds[a][1] - grid.axes_bounds[a][0] for a in resolved), default=0.0)
+        speed = max((self._max_speed(grid, a) for a in resolved), default=0.0)
+        # pseudo time step: the crossing time of the domain (1/D_R if nothing is resolved); fewer iterations
+        # than tau -> inf (146 vs 228 for the 24^3 trap of the tests)
+        tau = side / speed if speed > 0 else (side**2 / self.D_t if side > 0 else 1 / self.D_r)
+        solve = self._implicit_solver(grid, tau)
+        rhs = self.make_evolution_rate(make_state(grid, self.L))
+        m_w = math.sqrt(4 * math.pi) * vol  # mass = m_w sum(c_00)
+        e = np.zeros(full)
+        e[0] = 1.0 / (m_w * ncell)
+
+        def apply(v):
+            c = v.reshape(full)
+            return (tau * solve(rhs(c)) + e * (m_w * c[0].sum())).ravel()
+
+        op = spla.LinearOperator((size, size), matvec=apply, dtype=float)
+        count = [0]
+
+        def cb(_):
+            count[0] += 1
+
+        restart = int(min(30, max(10, 5e8 / (8 * size))))  # Krylov basis of at most ~0.5 GB
+        c, info = spla.gmres(op, e.ravel(), x0=e.ravel(), rtol=tol, atol=0.0, restart=restart, maxiter=maxiter,
+                             callback=cb, callback_type="pr_norm")
+        if info != 0:
+            raise RuntimeError(f"GMRES did not reach the relative residual {tol:g} in {count[0]} iterations")
+        self.last_iterations = count[0]
+        return c
+
+    # ------------------------------------------------------------------ observables
+    def order_fields(self, state) -> dict:
+        """Orientational moments as fields on the grid: density ``rho = Int c dp`` (nx, ny, nz), polarisation
+        ``P_a = Int p_a c dp`` (3, nx, ny, nz), nematic ``Q_ab = Int (p_a p_b - delta_ab/3) c dp`` (3, 3, nx, ny, nz)
+        (zero for L = 1). From ``Int p_a Y_k = sqrt(4 pi) (A_a)_k0``, ``Int p_a p_b Y_k = sqrt(4 pi) (A_a A_b)_k0``."""
+        self._check_state(state)
+        c = state.data
+        a = self.couplings.A
+        s4 = math.sqrt(4 * math.pi)
+        rho = s4 * c[0]
+        pol = s4 * np.tensordot(a[:, :, 0], c, axes=1)
+        w2 = np.einsum("aks,bs->abk", a, a[:, :, 0])
+        q = s4 * np.tensordot(w2, c, axes=1) - np.eye(3)[:, :, None, None, None] * rho / 3
+        return {"rho": rho, "polarisation": pol, "nematic": q}
+
+    def moments(self, state, centre=(0.0, 0.0, 0.0)) -> dict:
+        """``mass``, ``x2``, ``y2``, ``z2``, ``r2``, ``x4``, ``r4``, ``r`` (mean |R|), ``r_dot_p`` and the mean
+        orientation ``polar`` (3,) (``<p_z> = polar[2]``), about ``centre``."""
+        o = self.order_fields(state)
+        grid = state.grid
+        x, y, z = (q - c0 for q, c0 in zip(np.meshgrid(*grid.axes_coords, indexing="ij"), centre))
+        vol = float(np.prod(grid.discretization))
+        w = o["rho"] * vol
+        mass = float(w.sum())
+        r2 = x**2 + y**2 + z**2
+        avg = lambda f: float((w * f).sum() / mass)  # noqa: E731
+        pol = o["polarisation"] * vol
+        return {"mass": mass, "x2": avg(x**2), "y2": avg(y**2), "z2": avg(z**2), "r2": avg(r2), "x4": avg(x**4),
+                "r4": avg(r2**2), "r": avg(np.sqrt(r2)),
+                "r_dot_p": float((x * pol[0] + y * pol[1] + z * pol[2]).sum() / mass),
+                "polar": pol.reshape(3, -1).sum(axis=1) / mass}
+
+    def orientation_density(self, state, theta, phi) -> np.ndarray:
+        """``c(R, p)`` at the directions (theta, phi): shape ``shape(theta) + (nx, ny, nz)``."""
+        self._check_state(state)
+        y = real_sph_harm(self.L, theta, phi)
+        return np.tensordot(np.moveaxis(y, 0, -1), state.data, axes=1)
+
+    @property
+    def expressions(self):
+        return {f"c_{l}_{m}": "Galerkin moment of the 3D ABP Smoluchowski equation (see smolu.models.harmonic3d)"
+                for l, m in modes(self.L)}

@@ -1,0 +1,1 @@
+"""Numerics every continuum model shares: finite volumes (:mod:`.fv`) and solvers."""

@@ -1,0 +1,210 @@
+"""Study files: schema validation (errors name the dotted key and the allowed range), model rules, and the
+objects built from a study equal the ones built by hand."""
+
+import pathlib
+
+import numpy as np
+import pytest
+
+import particles
+from smolu.app import study as S
+from smolu.models.abp2d import ABP2D, make_grid
+
+STUDIES = sorted((pathlib.Path(__file__).parents[3] / "examples" / "studies").glob("*.toml"))
+
+BASE = """
+[study]
+model = "abp2d"
+[physics]
+kT = 1.0
+v0 = 2.0
+[physics.trap]
+stiffness = 0.75
+[numerics.grid]
+x = [-4.0, 4.0]
+y = [-4.0, 4.0]
+shape = [12, 12, 8]
+"""
+
+
+def parse(extra="", **overrides):
+    return S.parse_study(BASE + extra, name="t", overrides=overrides)
+
+
+def test_there_is_a_study_for_every_model_and_solver():
+    models = {S.parse_study(p.read_text(), name=p.stem).model for p in STUDIES}
+    assert models == set(S.MODELS)
+    assert any("flagship_abp_trap" == p.stem for p in STUDIES)
+
+
+@pytest.mark.parametrize("path", STUDIES, ids=lambda p: p.stem)
+def test_example_studies_validate_and_build(path):
+    """Each example study (full and quick sizes) validates, builds its grid and PDE, and passes the
+    time-step and ensemble checks that run before anything is solved."""
+    for quick in (False, True):
+        st = S.load_study(path, quick=quick)
+        grid = S.build_grid(st)
+        eq = S.build_equation(st)
+        assert tuple(grid.shape) == tuple(st["numerics"]["grid"]["shape"])
+        if st["numerics"]["solver"] != "steady":
+            tg = S.time_grid(st, eq, grid)
+            assert tg["total"] * tg["dt"] == pytest.approx(st["numerics"]["t_end"], rel=1e-12)
+            assert tg["dt"] <= eq.stable_dt(grid)
+        if st["ensemble"] is not None:
+            kw = S.ensemble_setup(st)
+            assert kw["positions"].shape == (st["ensemble"]["realizations"], st["ensemble"]["particles"], 3)
+        if quick:
+            assert st.overrides and all(st.get(k) == v for k, v in st.overrides.items())
+
+
+def test_defaults_and_the_built_equation_equal_a_hand_built_one():
+    st = parse()
+    assert st.name == "t" and st["numerics"]["solver"] == "steady" and st["closure"]["name"] == "ideal"
+    assert st["physics"]["radius"] == 1.0 and st["physics"]["viscosity"] == pytest.approx(1 / (8 * np.pi))
+    fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
+    grid = make_grid((-4, 4), (-4, 4), (12, 12, 8))
+    want = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.75, scheme="central").steady_state(grid)
+    got = S.build_equation(st).steady_state(S.build_grid(st))
+    np.testing.assert_array_equal(got.data, want.data)
+
+
+def test_gravity_is_a_force_along_minus_y_in_abp2d():
+    text = BASE.replace("[physics.trap]\nstiffness = 0.75", "[physics.gravity]\nweight = 0.5")
+    eq = S.build_equation(S.parse_study(text))
+    np.testing.assert_array_equal(eq.force, [0.0, -0.5])
+    assert eq.k == 0.0
+
+
+@pytest.mark.parametrize("extra, overrides, message", [
+    ("", {"physics.kt": 1.0}, "unknown key physics.kt (did you mean 'kT'?)"),
+    ("", {"physics.kT": -1.0}, "physics.kT = -1.0 is out of range: allowed 0 < kT"),
+    ("", {"physics.kT": "hot"}, "physics.kT must be a number, got 'hot'"),
+    ("", {"physics.radius": 0}, "physics.radius = 0.0 is out of range: allowed 0 < radius"),
+    ("", {"physics.v0": float("inf")}, "physics.v0 = inf is out of range: allowed 0 <= v0"),
+    ("", {"physics.trap.stiffness": True}, "physics.trap.stiffness must be a number, got True"),
+    ("", {"numerics.grid.shape": [12, 2, 8]}, "numerics.grid.shape[1] = 2 is out of range: allowed 3 <= shape"),
+    ("", {"numerics.grid.shape": [12, 12]}, "numerics.grid.shape must have 3 entries for model 'abp2d'"),
+    ("", {"numerics.grid.shape": [12, 12.5, 8]}, "numerics.grid.shape[1] must be an integer"),
+    ("", {"numerics.grid.x": [4.0, -4.0]}, "numerics.grid.x = [4.0, -4.0] must be increasing"),
+    ("", {"numerics.solver": "rk4"}, "numerics.solver = 'rk4' is not allowed: choose one of steady, euler"),
+    ("", {"numerics.solver": "euler"}, "missing key numerics.t_end"),
+    ("", {"study.model": "abp3d"}, "study.model = 'abp3d' is not allowed: choose one of abp2d, height3d"),
+    ("", {"numerics.grid.z": [0.0, 1.0]}, "numerics.grid.z is not used by model 'abp2d'"),
+    ("", {"numerics.grid.periodic": [True, False]}, "a harmonic trap needs hard walls"),
+    ("[ensemble]\nrealizations = 1\nsteps = 10\ndt = 0.001\n", {}, "ensemble.realizations = 1 is out of range: "
+     "allowed 2 <= realizations"),
+    ("[ensemble]\nsteps = 10\ndt = 0.001\n", {}, "missing key ensemble.realizations"),
+    ("[physics.bottom_heavy]\nT0 = 1.0\n", {}, "[physics.bottom_heavy] is not part of model 'abp2d'"),
+    ("[physics.slip]\nV2s = 1.0\n", {}, "[physics.slip] modes act only through hydrodynamic interactions"),
+    ("[closure]\nname = \"hydro\"\n", {}, "closure.name = 'hydro' is not allowed: choose one of ideal, mean_field"),
+    ("[output]\nframes = 0\n", {}, "output.frames = 0 is out of range: allowed 1 <= frames"),
+    ("[bogus]\nx = 1\n", {}, "unknown key bogus; valid keys in the top level: study, physics"),
+    ("[physics.walls]\nstiffness = 1.0\nlow = 3.0\nhigh = 1.0\n", {}, "physics.walls.low = 3.0 must be < "
+     "physics.walls.high = 1.0"),
+    ("[physics.walls]\nstiffness = 1.0\nlow = 3.0\n", {}, "missing key physics.walls.high"),
+    ("[quick]\n\"ensemble.realisations\" = 3\n", {}, "[quick] key 'ensemble.realisations' does not name a key"),
+])
+def test_bad_studies_name_the_key_and_the_allowed_range(extra, overrides, message):
+    with pytest.raises(S.StudyError) as err:
+        parse(extra, **overrides)
+    assert message in str(err.value)
+
+
+def test_all_errors_are_reported_at_once():
+    with pytest.raises(S.StudyError) as err:
+        parse(**{"physics.kT": -1.0, "physics.radius": -2.0, "physics.vo": 1.0})
+    msg = str(err.value)
+    assert "physics.kT" in msg and "physics.radius" in msg and "physics.vo" in msg
+
+
+def test_model_rules():
+    height = "[study]\nmodel = \"height3d\"\n[physics]\nkT = 1.0\n[numerics.grid]\nz = [0.0, 5.0]\nshape = [10, 6]\n"
+    assert S.parse_study(height).model == "height3d"
+    with pytest.raises(S.StudyError, match=r"\[physics.trap\] is not part of model 'height3d'"):
+        S.parse_study(height + "[physics.trap]\nstiffness = 1.0\n")
+    with pytest.raises(S.StudyError, match="'euler' is available for model 'abp2d' only"):
+        S.parse_study(height.replace("[numerics.grid]", "[numerics]\nsolver = \"euler\"\nt_end = 1.0\n"
+                                                         "[numerics.grid]"))
+    trap3d = "[study]\nmodel = \"trap3d\"\n[physics]\nkT = 1.0\n[numerics.grid]\nr_max = 5.0\nshape = [10, 6]\n"
+    with pytest.raises(S.StudyError, match="model 'trap3d' needs"):
+        S.parse_study(trap3d)
+    with pytest.raises(S.StudyError, match="missing key numerics.grid.r_max"):
+        S.parse_study(trap3d.replace("r_max = 5.0\n", "") + "[physics.trap]\nstiffness = 1.0\n")
+
+
+def test_time_step_above_the_stability_bound_is_refused_before_running():
+    st = parse("[numerics]\nsolver = \"euler\"\nt_end = 1.0\ndt = 10.0\n")
+    eq, grid = S.build_equation(st), S.build_grid(st)
+    with pytest.raises(S.StudyError, match=r"numerics.dt = 10 exceeds the explicit stability bound .* allowed "
+                                           r"0 < dt <= "):
+        S.time_grid(st, eq, grid)
+    st = parse("[numerics]\nsolver = \"euler\"\nt_end = 1.0\n[output]\nframes = 4\n")
+    tg = S.time_grid(st, eq, grid)
+    # default dt: at most half the bound, shortened so that the frames land on steps
+    assert tg["dt"] <= 0.5 * eq.stable_dt(grid) and tg["total"] % 4 == 0
+    assert tg["total"] * tg["dt"] == pytest.approx(1.0, rel=1e-14)
+
+
+def test_closure_table():
+    ens = "[ensemble]\nrealizations = 10\nsteps = 10\ndt = 0.001\n"
+    assert S.ensemble_setup(parse(ens + "[closure]\nname = \"ideal\"\n"))["realizations"] == 10
+    st = parse(ens + "[closure]\nname = \"mean_field\"\nn_particles = 3\n")
+    assert st["closure"]["n_particles"] == 3 and st["closure"]["realizations"] == 10000  # default filled in
+    with pytest.raises(S.StudyError, match="closure.name"):
+        parse(ens + "[closure]\nname = \"percus_yevick\"\n")
+    with pytest.raises(S.StudyError, match="closure.n_particles"):
+        parse(ens + "[closure]\nname = \"mean_field\"\nn_particles = 1\n")
+
+
+def test_overrides_and_quick():
+    assert S.parse_value("[24, 24, 12]") == [24, 24, 12] and S.parse_value("1e-3") == 1e-3
+    assert S.parse_value("true") is True and S.parse_value("upwind") == "upwind"
+    st = S.parse_study(BASE + "[quick]\n\"numerics.grid.shape\" = [6, 6, 4]\n", quick=True,
+                       overrides={"physics.kT": 2.0})
+    assert st["numerics"]["grid"]["shape"] == [6, 6, 4] and st["physics"]["kT"] == 2.0
+    assert st.overrides == {"numerics.grid.shape": [6, 6, 4], "physics.kT": 2.0}
+    # identity for resuming: overrides change it, the output table does not
+    assert parse().physics_json() != parse(**{"physics.kT": 2.0}).physics_json()
+    assert parse().physics_json() == parse("[output]\nfolder = \"elsewhere\"\nfigures = false\n").physics_json()
+    with pytest.raises(S.StudyError, match="not valid TOML"):
+        S.parse_study("[study\nmodel = 1")
+
+
+def test_schema_text_lists_every_key():
+    text = S.schema_text()
+
+    def keys(spec, path):
+        for k, v in spec.items():
+            if isinstance(v, dict):
+                yield from keys(v, f"{path}.{k}" if path else k)
+            else:
+                yield path, k
+
+    for table, key in keys(S.SCHEMA, ""):
+        section = text.split(f"[{table}]\n", 1)[1]
+        assert f"  {key} (" in section.split("\n[", 1)[0], (table, key)
+
+
+def test_chiral_rotation_reaches_the_particles_as_a_torque():
+    """omega (rotation about the plane normal) must turn p in the ensemble: free chiral ABPs have
+    <p(t)> = exp(-D_R t) (cos omega t, sin omega t) for p(0) = x (a self-rotation ws p would not turn p)."""
+    from particles.brownian.integrators import make_ideal_integrator
+
+    text = BASE.replace("[physics.trap]\nstiffness = 0.75", "").replace("v0 = 2.0", "v0 = 0.0\nomega = 1.5")
+    st = S.parse_study(text + "[ensemble]\nrealizations = 20000\nsteps = 500\ndt = 0.002\n")
+    kw = S.ensemble_setup(st)
+    init, step = make_ideal_integrator(kw["fluid"], kT=1.0, dt=2e-3, vs=kw["vs"], fields=kw["fields"],
+                                       plane=kw["plane"])
+    state = step(init(np.zeros((1, 3)), [[1.0, 0, 0]], realizations=20000, seed=4), 500)
+    t, d_r = 1.0, kw["fluid"].mu_r
+    want = np.exp(-d_r * t) * np.array([np.cos(1.5 * t), np.sin(1.5 * t)])
+    p = state.orientations[:, 0, :2]
+    se = p.std(axis=0) / np.sqrt(len(p))
+    assert np.all(np.abs(p.mean(axis=0) - want) < 5 * se)  # 5 standard errors (O(dt) bias is ~1e-3 smaller)
+
+
+def test_missing_file_and_not_a_table():
+    with pytest.raises(S.StudyError, match="does not exist"):
+        S.load_study("/nonexistent/study.toml")
+    with pytest.raises(S.StudyError, match="physics must be a table"):
+        S.parse_study("physics = 1\n[study]\nmodel = \"abp2d\"\n")

@@ -1,0 +1,272 @@
+"""2D ABP Smoluchowski solver: compiled RHS = sparse reference, conservation, exact stationary moments."""
+
+import numpy as np
+import pde
+import pytest
+
+import particles
+from particles.exact import trap_moments
+from smolu.models.abp2d import ABP2D, make_grid
+
+FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, mu_T = 4/3
+
+
+@pytest.mark.parametrize("scheme", ["upwind", "central"])
+@pytest.mark.parametrize("periodic", [(False, False), (True, True), (True, False)])
+def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, periodic, rng):
+    grid = make_grid((-3, 3), (-2, 2), (10, 8, 12), periodic=periodic)
+    k = 0.0 if any(periodic) else 0.7
+    walls = {} if periodic[1] else dict(wall_stiffness=3.0, walls=(-1.5, 1.5), wall_torque=2.0)
+    eq = ABP2D(FLUID, kT=0.8, v0=1.3, omega=0.4, trap_stiffness=k, force=(0.2, -0.1), torque=0.3, scheme=scheme,
+               **walls)
+    state = pde.ScalarField(grid, rng.uniform(0.1, 1.0, size=grid.shape))
+    ref = eq.evolution_rate(state).data
+    rhs = eq.make_evolution_rate(state, backend=None)(state.data, 0.0)
+    np.testing.assert_allclose(rhs, ref, atol=1e-12 * np.abs(ref).max())
+    assert abs(rhs.sum()) < 1e-12 * np.abs(rhs).sum()  # conservative: the fluxes cancel in the sum
+
+
+def test_mass_conserved_over_many_steps(rng):
+    grid = make_grid((-4, 4), (-4, 4), (16, 16, 12))
+    eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=1.0)
+    state = pde.ScalarField(grid, rng.uniform(0.0, 1.0, size=grid.shape))
+    m0 = state.data.sum()
+    dt = 0.9 * eq.stable_dt(grid)
+    out = eq.evolve(state, t_range=10_000 * dt, dt=dt)
+    assert abs(out.data.sum() - m0) < 1e-12 * m0
+    assert out.data.min() >= 0  # upwind below the bound keeps c non-negative
+
+
+@pytest.mark.filterwarnings("ignore:grid spacing")  # the coarse grid of the convergence study
+def test_stationary_moments_in_trap_converge_to_exact():
+    """ABP in a harmonic trap: <r^2> and <r.p> of the direct steady state against the closed hierarchy.
+    The error falls as h^2 (central scheme): halving h divides it by 4 (3.5..4.5 accepted), and the
+    Richardson extrapolation (4 m_h/2 - m_h)/3 agrees with the exact value to 0.3 %."""
+    v0, k = 1.0, 0.75
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, trap_stiffness=k, scheme="central")
+    want = trap_moments(2, FLUID.mu_t, FLUID.mu_r, v0, FLUID.mu_t * k)
+    got = []
+    for n in (12, 24):
+        grid = make_grid((-7, 7), (-7, 7), (n, n, n))
+        mo = ABP2D.moments(eq.steady_state(grid))
+        assert mo["mass"] == pytest.approx(1.0, rel=1e-12)
+        got.append(mo)
+    for key in ("r2", "r_dot_p"):
+        e1, e2 = abs(got[0][key] - want[key]), abs(got[1][key] - want[key])
+        assert 3.5 < e1 / e2 < 4.5, (key, e1, e2)
+        extrapolated = (4 * got[1][key] - got[0][key]) / 3
+        assert extrapolated == pytest.approx(want[key], rel=3e-3)
+
+
+def test_passive_steady_state_is_boltzmann():
+    """<x^2> = kT/k, second order in h (Richardson extrapolation to 1e-4)."""
+    k = 2.0
+    eq = ABP2D(FLUID, kT=1.0, trap_stiffness=k, scheme="central")
+    x2 = [ABP2D.moments(eq.steady_state(make_grid((-4, 4), (-4, 4), (n, n, 3))))["x2"] for n in (20, 40)]
+    assert abs(x2[1] - 0.5) < abs(x2[0] - 0.5) / 3.5
+    assert (4 * x2[1] - x2[0]) / 3 == pytest.approx(1.0 / k, rel=1e-4)
+
+
+def test_bad_input():
+    grid = make_grid((-3, 3), (-3, 3), (8, 8, 8))
+    eq = ABP2D(FLUID, kT=1.0, v0=1.0, trap_stiffness=1.0)
+    state = pde.ScalarField(grid, 1.0)
+    with pytest.raises(ValueError, match="exceeds the explicit stability bound"):
+        eq.evolve(state, t_range=1.0, dt=10 * eq.stable_dt(grid))
+    bad = state.copy()
+    bad.data[0, 0, 0] = -1.0
+    with pytest.raises(ValueError, match="must be non-negative"):
+        eq.evolve(bad, t_range=1.0, dt=eq.stable_dt(grid))
+    bad.data[0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="must be finite"):
+        eq.evolve(bad, t_range=1.0, dt=eq.stable_dt(grid))
+    with pytest.raises(ValueError, match="needs no-flux walls"):
+        eq.stable_dt(make_grid((-3, 3), (-3, 3), (8, 8, 8), periodic=(True, True)))
+    with pytest.raises(ValueError, match="scheme must be"):
+        ABP2D(FLUID, kT=1.0, scheme="weno")
+    with pytest.raises(ValueError, match="kT must be a positive"):
+        ABP2D(FLUID, kT=0.0)
+    with pytest.raises(ValueError, match="shape must be"):
+        make_grid((-1, 1), (-1, 1), (8, 8))
+
+
+def test_free_abp_mean_square_displacement():
+    """MSD(t) from the time evolution of a narrow Gaussian with uniform orientations (walls 5 sigma away):
+    pure diffusion to 1e-5 relative, active part converging with the theta resolution (the discrete
+    angular Laplacian lowers D_R by h_theta^2/12)."""
+    from particles.exact import msd_free
+
+    t = 1.5
+
+    def msd_error(v0, nt):
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central")
+        grid = make_grid((-12, 12), (-12, 12), (40, 40, nt))
+        x, y, _ = np.meshgrid(*grid.axes_coords, indexing="ij")
+        c0 = pde.ScalarField(grid, np.exp(-(x**2 + y**2) / (2 * 0.7**2)))
+        out = eq.evolve(c0, t_range=t, dt=0.25 * eq.stable_dt(grid))
+        want = msd_free(t, 2, FLUID.mu_t, FLUID.mu_r, v0)
+        return (ABP2D.moments(out)["r2"] - ABP2D.moments(c0)["r2"] - want) / want
+
+    assert abs(msd_error(0.0, 12)) < 1e-5
+    errs = [abs(msd_error(1.0, nt)) for nt in (12, 24, 48)]
+    assert errs[0] > 3 * errs[1] > 9 * errs[2]
+    assert errs[2] < 1e-4
+
+
+def test_sedimentation_tail_decay_length_and_polar_order():
+    """ABPs under gravity above a wall (x periodic and uniform, y the height): the steady state's
+    exponential tail and its polar order <sin theta> against the exact Mathieu condition; second order
+    in the grid (Richardson extrapolation to 2e-4)."""
+    from particles.exact import sedimentation_decay
+
+    v0, w = 2.0, 0.75
+    tail = sedimentation_decay(2, FLUID.mu_t, FLUID.mu_r, v0, FLUID.mu_t * w)
+    lam = tail.decay_length
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, force=(0.0, -w), scheme="central")
+    got = []
+    for ny, nt in ((60, 16), (120, 32)):
+        grid = make_grid((0, 1), (0, 12 * lam), (3, ny, nt), periodic=(True, False))
+        c = eq.steady_state(grid).data.sum(axis=0)
+        y, th = grid.axes_coords[1], grid.axes_coords[2]
+        rho = c.sum(axis=1)
+        sel = (y > 3 * lam) & (y < 7 * lam)
+        decay = -1 / np.polyfit(y[sel], np.log(rho[sel]), 1)[0]
+        polar = float(((c @ np.sin(th)) / rho)[sel].mean())
+        got.append((decay, polar))
+    for k, want in enumerate((lam, tail.polar_order)):
+        e1, e2 = got[0][k] - want, got[1][k] - want
+        assert 3.5 < e1 / e2 < 4.5
+        assert (4 * got[1][k] - got[0][k]) / 3 == pytest.approx(want, rel=2e-4)
+
+
+def test_wall_pressure_sum_rule():
+    """Ideal ABPs between hard walls: P = rho_b (D_T + v0^2/(2 D_R))/mu_T (Solon et al., Nat. Phys. 11, 673
+    (2015), 2D), approached as the grid is refined (0.6 % -> 0.2 %); passive: P = kT rho_b."""
+    v0, length = 2.0, 30.0
+    errs = []
+    for ny, nt in ((120, 16), (240, 32)):
+        grid = make_grid((0, 1), (0, length), (3, ny, nt), periodic=(True, False))
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central")
+        c = eq.steady_state(grid)
+        rho_b = c.data[0, ny // 2].sum() * grid.discretization[2]
+        want = rho_b * (eq.D_t + v0**2 / (2 * eq.D_r)) / eq.mu_t
+        errs.append(abs(eq.wall_pressure(c, "y_low") / want - 1))
+        assert eq.wall_pressure(c, "y_high") == pytest.approx(eq.wall_pressure(c, "y_low"), rel=1e-10)
+    assert errs[1] < 3e-3 and errs[0] > 2 * errs[1]
+    passive = ABP2D(FLUID, kT=1.0, scheme="central")
+    grid = make_grid((0, 1), (0, length), (3, 60, 8), periodic=(True, False))
+    c = passive.steady_state(grid)
+    assert passive.wall_pressure(c) == pytest.approx(c.data[0, 30].sum() * grid.discretization[2], rel=1e-10)
+    with pytest.raises(ValueError, match="there is no wall"):
+        passive.wall_pressure(c, "x_low")
+
+
+def test_imex_and_adaptive_stepping_match_fine_explicit_steps(rng):
+    """IMEX Euler at 8x the explicit (diffusion-limited) bound and adaptive explicit Euler agree with small
+    explicit steps to their first-order error; IMEX conserves mass to round-off."""
+    grid = make_grid((-5, 5), (-5, 5), (60, 60, 12))
+    eq = ABP2D(FLUID, kT=1.0, v0=0.5, trap_stiffness=0.2)
+    x, y, _ = np.meshgrid(*grid.axes_coords, indexing="ij")
+    c0 = pde.ScalarField(grid, np.exp(-(x**2 + y**2)))
+    ref = eq.evolve(c0, t_range=1.0, dt=0.2 * eq.stable_dt(grid)).data
+    dt = 8 * eq.stable_dt(grid)
+    assert dt < eq.advection_dt(grid)
+    errs = []
+    for step in (dt, dt / 2):
+        imex = eq.evolve_imex(c0, t_range=1.0, dt=step).data
+        assert abs(imex.sum() - c0.data.sum()) < 1e-12 * c0.data.sum()
+        errs.append(np.abs(imex - ref).max())
+    assert 1.6 < errs[0] / errs[1] < 2.4  # first order in dt
+    assert errs[0] < 0.05 * ref.max()
+    small = make_grid((-5, 5), (-5, 5), (20, 20, 8))  # adaptive Euler is error-controlled, hence slower
+    xs, ys, _ = np.meshgrid(*small.axes_coords, indexing="ij")
+    s0 = pde.ScalarField(small, np.exp(-(xs**2 + ys**2)))
+    ref_s = eq.evolve(s0, t_range=1.0, dt=0.2 * eq.stable_dt(small)).data
+    ad = eq.evolve_adaptive(s0, t_range=1.0, tolerance=1e-4).data
+    assert np.abs(ad - ref_s).max() < 0.01 * ref_s.max()
+    with pytest.raises(ValueError, match="advective stability bound"):
+        eq.evolve_imex(c0, t_range=1.0, dt=10 * eq.advection_dt(grid))
+
+
+def test_under_resolved_grids_warn():
+    eq = ABP2D(FLUID, kT=1.0, v0=0.5, trap_stiffness=1.0)  # persistence length v0/D_R = 0.5
+    with pytest.warns(UserWarning, match="does not resolve the persistence length"):
+        eq.stable_dt(make_grid((-5, 5), (-5, 5), (8, 8, 16)))
+    with pytest.warns(UserWarning, match="ntheta = 4 cannot resolve"):
+        eq.stable_dt(make_grid((-1, 1), (-1, 1), (20, 20, 4)))
+
+
+def test_soft_wall_pressure_is_independent_of_wall_stiffness():
+    """Solon et al.: for ideal torque-free ABPs the mechanical pressure on a wall is a state function,
+    the same for soft walls of any stiffness and equal to rho_b (D_T + v0^2/(2 D_R))/mu_T (second order,
+    Richardson extrapolation to 1e-4)."""
+    v0 = 2.0
+    ratios = {}
+    for kw in (5.0, 20.0):
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central", wall_stiffness=kw, walls=(3.0, 27.0))
+        got = []
+        for ny, nt in ((150, 16), (300, 32)):
+            grid = make_grid((0, 1), (0, 30), (3, ny, nt), periodic=(True, False))
+            c = eq.steady_state(grid)
+            rho_b = c.data[0, ny // 2].sum() * grid.discretization[2]
+            got.append(eq.soft_wall_pressure(c) / (rho_b * (eq.D_t + v0**2 / (2 * eq.D_r)) / eq.mu_t))
+            assert eq.soft_wall_pressure(c, "y_high") == pytest.approx(eq.soft_wall_pressure(c), rel=1e-10)
+        ratios[kw] = (4 * got[1] - got[0]) / 3
+        assert ratios[kw] == pytest.approx(1.0, abs=1e-4)
+    with pytest.raises(ValueError, match="soft walls need walls"):
+        ABP2D(FLUID, kT=1.0, wall_stiffness=1.0)
+
+
+def test_torque_exerting_wall_breaks_the_pressure_sum_rule():
+    """A wall that also turns p parallel to itself (torque -Gamma sin(theta) cos(theta) inside it) lowers
+    the pressure below rho_b (D_T + v0^2/(2 D_R))/mu_T: pressure is no longer a state function."""
+    v0 = 2.0
+    grid = make_grid((0, 1), (0, 30), (3, 300, 32), periodic=(True, False))
+    ratio = {}
+    for gamma in (0.0, 3.0):
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central", wall_stiffness=5.0, walls=(3.0, 27.0), wall_torque=gamma)
+        c = eq.steady_state(grid)
+        rho_b = c.data[0, 150].sum() * grid.discretization[2]
+        ratio[gamma] = eq.soft_wall_pressure(c) / (rho_b * (eq.D_t + v0**2 / (2 * eq.D_r)) / eq.mu_t)
+    assert ratio[0.0] == pytest.approx(1.0, abs=3e-3)
+    assert ratio[3.0] < 0.9
+
+
+def test_order_fields_of_a_trapped_active_gas():
+    """Polarisation points outwards in a trap (swimmers at the rim face out); its first moment
+    Int r.P d^2r equals <r.p> (exact v0/(kappa + D_R)); the nematic tensor is traceless."""
+    v0, k = 1.0, 0.75
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, trap_stiffness=k, scheme="central")
+    grid = make_grid((-7, 7), (-7, 7), (28, 28, 24))
+    f = eq.steady_state(grid)
+    o = ABP2D.order_fields(f)
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    r_dot_P = x * o["polarisation"][0] + y * o["polarisation"][1]
+    dxdy = grid.discretization[0] * grid.discretization[1]
+    assert (r_dot_P * dxdy).sum() == pytest.approx(ABP2D.moments(f)["r_dot_p"], rel=1e-12)
+    assert (r_dot_P * dxdy).sum() == pytest.approx(v0 / (FLUID.mu_t * k + FLUID.mu_r), rel=0.01)
+    rim = (x**2 + y**2 > 1) & (o["rho"] > 1e-3 * o["rho"].max())
+    assert np.all(r_dot_P[rim] > 0)
+    np.testing.assert_allclose(o["nematic"][0, 0] + o["nematic"][1, 1], 0, atol=1e-15)
+    assert (o["rho"] * dxdy).sum() == pytest.approx(1.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("omega", [0.0, 1.5, -1.5])
+def test_steady_currents_in_a_trap(omega):
+    """Achiral ABPs in a trap: no net azimuthal current in the steady state. Chiral ABPs (self-rotation
+    omega): a net azimuthal current whose sense follows omega. The radial current vanishes in the
+    continuum; on the square grid it is an O(h^2) artefact (1e-4 of v0 here)."""
+    v0 = 1.5
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, omega=omega, trap_stiffness=0.75, scheme="central")
+    grid = make_grid((-6, 6), (-6, 6), (30, 30, 24))
+    j = eq.flux_field(eq.steady_state(grid))
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    r = np.hypot(x, y) + 1e-12
+    da = grid.discretization[0] * grid.discretization[1]
+    radial = np.abs((x * j[0] + y * j[1]) / r).sum() * da
+    azimuthal = ((x * j[1] - y * j[0]) / r).sum() * da
+    assert radial < 1e-3 * v0  # (unit mass)
+    if omega == 0:
+        assert abs(azimuthal) < 1e-12
+    else:
+        assert np.sign(azimuthal) == np.sign(omega) and abs(azimuthal) > 100 * radial
