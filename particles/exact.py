@@ -10,7 +10,8 @@ so that ``<p(t).p(0)> = exp(-(d-1) D_r t)``. ``F = 0`` (free), ``-kappa r`` (har
 
 The fourth trap moments are derived from the closed moment hierarchy in
 ``docs/derivations/abp_trap_moments.py`` (sympy), which also derives the Mathieu mapping of the
-sedimentation tail. Everything here is plain numpy/scipy.
+sedimentation tail. Everything here is plain numpy/scipy: this module imports no dynamics (no
+integrator, geometry or continuum model), so both the particle side and the continuum can test against it.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Exact ABP references (particles/brownian/exact.py): limits, independent numerics, simulation.
+"""Exact ABP references (particles/exact.py): limits, independent numerics, simulation.
 
 The trap's fourth moments are checked against an isotropy-free moment hierarchy (numerical linear
 solve, below) and against a vectorised Euler-Maruyama ensemble (tolerance 5 standard errors); the
