@@ -35,14 +35,13 @@ import numpy as np
 from numba import prange
 
 from particles._jit import jit
-from particles.greens import unbounded as gu
 from particles.modes import SlipModes
 
 from .convolution import Convolution, min_image_transform
 from .periodic_slip import _MODE, SLIP_KEYS, _check_slip, monolayer_slip_harmonics_fourier, slip_fourier_3d
 from .registry import get
 
-__all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS", "rpy_fourier", "rpy_fourier_monolayer", "slip_fourier"]
+__all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS", "slip_fourier"]
 
 @jit(parallel=True)
 def _theta_moments(c, w, out):
@@ -58,7 +57,7 @@ def _theta_moments(c, w, out):
                 out[h, i, j] = acc
 
 
-def _slip_velocity(r, p, slip, b, greens=gu):
+def _slip_velocity(r, p, slip, b, greens):
     """Translational and angular velocity (..., 3) of a sphere at offset ``r`` from a neighbour with
     orientation ``p`` (3,) and uniaxial slip amplitudes ``slip``; zero for ``r < 2b``."""
     u = np.zeros(r.shape)
@@ -94,9 +93,10 @@ def _supersampled(fn, r, spacing, sub: int):
     return acc / sub**d
 
 
-def _mobility_blocks(r, b, eta, gval, mu_t, greens=gu):
+def _mobility_blocks(r, b, eta, gval, mu_t, mu_r, greens):
     """``(g mu^TT, -kT-free Brownian kernel g mu^TT + mu_T (1 - g) I, g mu^RT, g mu^TR, g mu^RR)`` at r, with
-    ``gval`` the pair correlation at the offsets (...)."""
+    ``gval`` the pair correlation at the offsets (...), ``greens`` the geometry's pair kernels (``fluid.greens``)
+    and ``mu_t``, ``mu_r`` its one-body mobilities (the r -> 0 limits of the overlap forms)."""
     rr = np.linalg.norm(r, axis=-1)
     g = np.asarray(gval, float)[..., None, None]
     rsafe = np.where(rr[..., None] > 0, r, np.array([1e-9 * b, 0, 0]))
@@ -107,21 +107,10 @@ def _mobility_blocks(r, b, eta, gval, mu_t, greens=gu):
     # the r -> 0 limits of the overlap forms: mu_tt -> mu_T I, mu_rt -> 0, mu_rr -> mu_R I
     tt = np.where(at0, mu_t * np.eye(3), tt)
     rt = np.where(at0, 0.0, rt)
-    rr_ = np.where(at0, np.eye(3) / (8 * np.pi * eta * b**3), rr_)
+    rr_ = np.where(at0, mu_r * np.eye(3), rr_)
     brown = g * tt + mu_t * (1.0 - g) * np.eye(3)
     # mu^TR_ij(x) = (mu^RT_ji(-x))^T = mu^RT(x) (odd in x, antisymmetric)
     return g * tt, brown, g * rt, g * rt, g * rr_
-
-
-def monolayer_divergence(r, b, eta):
-    """``d_{R_2} . mu^TT_12`` (..., 2) in the plane at in-plane offsets ``r = R_1 - R_2`` (..., 3):
-    ``(1/r^2 - 2 b^2/r^4) n/(8 pi eta)`` for r >= 2b, ``n/(64 pi eta b^2)`` inside (RPY overlap form), 0 at r = 0
-    (:mod:`particles.brownian.drift`; the Brownian pair term without pair forces is ``kT [g d] * rho``)."""
-    x = np.asarray(r, float)[..., :2]
-    rr = np.sqrt((x**2).sum(-1))
-    safe = np.where(rr > 0, rr, 1.0)
-    mag = np.where(rr >= 2 * b, (1 / safe**2 - 2 * b**2 / safe**4) / (8 * np.pi * eta), 1 / (64 * np.pi * eta * b**2))
-    return np.where((rr > 0)[..., None], (mag / safe)[..., None] * x, 0.0)
 
 
 def _angular_coefficients(closure, rr, b, order: int, quad: int = 256):
@@ -183,8 +172,10 @@ class MonolayerPair:
         slip: uniaxial slip amplitudes of the neighbours, keys of :data:`SLIP_KEYS`.
         supersample: sub-points per axis for cell-averaged kernels (resolves the cut at r = 2b).
         greens: module of pair kernels ``mu_tt, mu_rt, mu_rr, propulsion_t, propulsion_r`` of the in-plane offset
-            (default :mod:`particles.greens.unbounded`): the hook for a monolayer at fixed height above a wall,
-            whose kernels depend on the in-plane offset only, so that the FFT route still applies.
+            (default: the geometry's own, ``fluid.greens``, :mod:`particles.greens.unbounded` for
+            :class:`particles.Unbounded`): the hook for a monolayer at fixed height above a wall, whose kernels
+            depend on the in-plane offset only, so that the FFT route still applies. The divergence form
+            (``steric="none"``) takes ``fluid.inplane().pair_divergence`` and needs the geometry's own kernels.
         angular_order: for an orientation-resolved g(r, cos): the harmonics ``cos(m (phi - theta_1))``,
             m <= angular_order, of g kept (each adds two sets of three inverse FFTs).
 
@@ -194,8 +185,8 @@ class MonolayerPair:
     """
 
     def __init__(self, fluid, *, kT: float, grid, closure="mean_field", slip=None, supersample: int = 2,
-                 greens=gu, angular_order: int = 3):
-        self.greens = greens
+                 greens=None, angular_order: int = 3):
+        self.greens = fluid.greens if greens is None else greens
         self.closure = get(closure)
         if not (np.isfinite(kT) and kT > 0):
             raise ValueError(f"kT must be a positive finite number, got {kT!r}")
@@ -209,16 +200,17 @@ class MonolayerPair:
         # the divergence form of the Brownian term when there are no pair forces (registry docstring)
         self.divergence_form = self.closure.steric == "none"
         self.orientational = bool(self.closure.orientational)
-        if self.divergence_form and greens is not gu:
-            raise ValueError("steric='none' uses the unbounded in-plane divergence of RPY; with other kernels "
-                             "(greens=...) use steric='boltzmann'")
+        if self.divergence_form and self.greens is not getattr(fluid, "greens", None):
+            raise ValueError("steric='none' uses the geometry's in-plane divergence (fluid.inplane()); with other "
+                             "kernels (greens=...) use steric='boltzmann'")
+        self._inplane = fluid.inplane()
         if not (isinstance(angular_order, (int, np.integer)) and 0 <= angular_order <= 16):
             raise ValueError(f"angular_order must be an int in [0, 16], got {angular_order!r}")
         self.angular_order = int(angular_order) if self.orientational else 0
         self.n_channels = 2 * self.angular_order + 1
         self.kT = float(kT)
         self.b, self.eta = float(fluid.radius), float(fluid.viscosity)
-        self.mu_t = float(fluid.mu_t)
+        self.mu_t, self.mu_r = float(fluid.mu_t), float(fluid.mu_r)
         self.slip = _check_slip(slip)
         nx, ny, nt = grid.shape
         hx, hy, ht = grid.discretization
@@ -246,13 +238,13 @@ class MonolayerPair:
     def _unit_kernel(self, r, gval):
         """(..., 3 outputs [Ux, Uy, Wz], sources) at offsets r (..., 3) for pair correlation values gval (...)."""
         b = self.b
-        tt, brown, rt, tr, rr_ = _mobility_blocks(r, b, self.eta, gval, self.mu_t, self.greens)
+        tt, brown, rt, tr, rr_ = _mobility_blocks(r, b, self.eta, gval, self.mu_t, self.mu_r, self.greens)
         n_h = len(self._phi)
         k = np.zeros(r.shape[:-1] + (3, self.n_sources))
         k[..., 0:2, 0:2] = tt[..., :2, :2]
         k[..., 2, 0:2] = rt[..., 2, :2]
         if self.divergence_form:  # kT [g div_2 mu^TT] * rho; div_2 mu^RT = 0
-            k[..., 0:2, 2] = self.kT * gval[..., None] * monolayer_divergence(r, b, self.eta)
+            k[..., 0:2, 2] = self.kT * gval[..., None] * self._inplane.pair_divergence(r)
         else:
             k[..., 0:2, 2:4] = -self.kT * brown[..., :2, :2]
             k[..., 2, 2:4] = -self.kT * rt[..., 2, :2]
@@ -307,7 +299,7 @@ class MonolayerPair:
             return
         if self.periodic:
             def fourier(q):
-                tt, rt = rpy_fourier_monolayer(q, self.b, self.eta)
+                tt, rt = self.greens.rpy_fourier_monolayer(q, self.b, self.eta)
                 n_h = len(self._phi)
                 k = np.zeros(q.shape[:-1] + (3, 3 + n_h), complex)
                 k[..., 0:2, 0:2] = tt
@@ -409,8 +401,8 @@ class FixedOrientationPair:
     """
 
     def __init__(self, fluid, *, kT: float, grid, orientation=(0.0, 0.0, 1.0), closure="mean_field", slip=None,
-                 supersample: int = 2, greens=gu):
-        self.greens = greens
+                 supersample: int = 2, greens=None):
+        self.greens = fluid.greens if greens is None else greens
         self.closure = get(closure)
         if not (np.isfinite(kT) and kT > 0):
             raise ValueError(f"kT must be a positive finite number, got {kT!r}")
@@ -420,12 +412,13 @@ class FixedOrientationPair:
         self.p = p / np.linalg.norm(p)
         self.kT = float(kT)
         self.b, self.eta, self.mu_t = float(fluid.radius), float(fluid.viscosity), float(fluid.mu_t)
+        self.mu_r = float(fluid.mu_r)
         self.slip = _check_slip(slip)
         self.shape, self.spacing = tuple(grid.shape), tuple(grid.discretization)
         self.periodic = all(grid.periodic)
         self.divergence_form = self.closure.steric == "none"
-        if self.divergence_form and greens is not gu:
-            raise ValueError("steric='none' relies on div mu = 0 of unbounded RPY; with other kernels "
+        if self.divergence_form and self.greens is not getattr(fluid, "greens", None):
+            raise ValueError("steric='none' relies on div mu = 0 of the geometry's own kernels; with other kernels "
                              "(greens=...) use steric='boltzmann'")
         if any(grid.periodic) and not self.periodic:
             raise ValueError("mixed periodic and free axes are not supported: all periodic or none")
@@ -454,7 +447,7 @@ class FixedOrientationPair:
 
     def _kernel_g(self, r, gval):
         """The kernel (..., 3, sources) for the pair correlation values ``gval`` (...) at the offsets r."""
-        tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, gval, self.mu_t, self.greens)
+        tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, gval, self.mu_t, self.mu_r, self.greens)
         n_b = 0 if self.divergence_form else 3
         k = np.zeros(r.shape[:-1] + (3, 3 + n_b + (1 if self.slip else 0)))
         k[..., :, 0:3] = tt
@@ -467,7 +460,7 @@ class FixedOrientationPair:
         return k
 
     def _fourier(self, k):
-        m = rpy_fourier(k, self.b, self.eta)
+        m = self.greens.rpy_fourier(k, self.b, self.eta)
         out = np.zeros(k.shape[:-1] + (3, 4), complex)
         out[..., :, 0:3] = m
         # Brownian part in Fourier: -kT M^(k) . (i k rho^), the gradient spectral
@@ -503,49 +496,3 @@ def slip_fourier(k, p, slip, b):
     """Fourier transforms (..., 3) of the translational propulsion kernels of a neighbour with fixed orientation p
     (all modes), exact for r > 2b and regular inside: :func:`closures.periodic_slip.slip_fourier_3d`."""
     return slip_fourier_3d(k, p, slip, b)[0]
-
-
-def rpy_fourier_monolayer(q, b, eta, nodes: int = 400):
-    """Quasi-2D Fourier kernels of spheres in the plane z = 0 of an unbounded fluid, periodic in x, y:
-    ``(M_TT (..., 2, 2), M_RT,z (..., 2))`` at in-plane wave vectors ``q`` (..., 3) (``q_z`` ignored), the
-    ``k_z`` integrals ``(1/2 pi) Int dk_z`` of the 3D transforms at ``k = (q, k_z)``: RPY
-    ``sinc(kb)^2 (I - kk/k^2)/(eta k^2)`` and ``Omega_z = (i/2) sinc(kb) j(kb) (k x F)_z/(eta k^2)``,
-    ``j(x) = 3 (sin x - x cos x)/x^3`` (rotational Faxen average over the receiving sphere). Gauss-Legendre in
-    ``t`` with ``k_z = |q| sinh t``; zero at q = 0 (zero mean flow). For ``b -> 0``:
-    ``M_TT = (2 I - q q/q^2)/(4 eta q)``, ``M_RT,z = (i/2) (q x .)_z/(2 eta q)``."""
-    q = np.asarray(q, float)[..., :2]
-    qq = np.sqrt((q**2).sum(-1))
-    t, w = np.polynomial.legendre.leggauss(nodes)
-    t, w = 40.0 * t, 40.0 * w  # |t| < 40: the integrand falls as 1/cosh t
-    tt = np.zeros(q.shape[:-1] + (2, 2))
-    rt = np.zeros(q.shape[:-1] + (2,), complex)
-    safe = np.where(qq > 0, qq, 1.0)
-    for tk, wk in zip(t, w):
-        kz = safe * np.sinh(tk)
-        jac = safe * np.cosh(tk) * wk / (2 * np.pi)
-        k2 = safe**2 + kz**2
-        kk = np.sqrt(k2)
-        x = kk * b
-        sinc = np.sin(x) / x
-        with np.errstate(invalid="ignore", divide="ignore"):
-            jr = np.where(x > 1e-4, 3 * (np.sin(x) - x * np.cos(x)) / x**3, 1 - x**2 / 10)
-        base = jac / (eta * k2)
-        proj = np.eye(2) - q[..., :, None] * q[..., None, :] / k2[..., None, None]
-        tt += (sinc**2 * base)[..., None, None] * proj
-        rt += (0.5j * sinc * jr * base)[..., None] * np.stack([-q[..., 1], q[..., 0]], -1)
-    tt = np.where((qq > 0)[..., None, None], tt, 0.0)
-    rt = np.where((qq > 0)[..., None], rt, 0.0)
-    return tt, rt
-
-
-def rpy_fourier(k, b, eta):
-    """Fourier transform of the RPY tensor with its overlap form, ``(sin kb/kb)^2 (I - k k/k^2)/(eta k^2)``
-    (..., 3, 3); 0 at k = 0 (zero mean flow). Transverse: ``k . M^(k) = 0`` exactly."""
-    k = np.asarray(k, float)
-    k2 = np.einsum("...a,...a->...", k, k)
-    kk = np.sqrt(k2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(kk > 0, np.sin(kk * b) / (kk * b), 1.0)
-        proj = np.eye(3) - k[..., :, None] * k[..., None, :] / np.where(k2 > 0, k2, 1.0)[..., None, None]
-        m = (s**2 / np.where(k2 > 0, eta * k2, np.inf))[..., None, None] * proj
-    return np.where((k2 > 0)[..., None, None], m, 0.0)

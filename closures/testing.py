@@ -28,7 +28,6 @@ import numpy as np
 from numba import prange
 
 from particles._jit import jit
-from particles.brownian.monolayer import monolayer_mobility
 
 from .pair import MonolayerPair
 from .registry import Tabulated, get
@@ -38,22 +37,10 @@ __all__ = ["pair_velocities", "measure", "predict", "measured_density", "evaluat
 
 
 @jit(parallel=True)
-def _pair_velocities(xy, fx, fy, tz, b, eta, kT, out):
-    m_tot, n = xy.shape[0], xy.shape[1]
-    mu_t = 1 / (6 * math.pi * eta * b)
-    mu_r = 1 / (8 * math.pi * eta * b**3)
-    for m in prange(m_tot):
-        mob = np.empty((3 * n, 3 * n))
-        drift = np.empty(2 * n)
-        gen = np.empty(3 * n)
-        monolayer_mobility(xy[m], b, eta, mob, drift)
-        for i in range(n):
-            gen[2 * i], gen[2 * i + 1], gen[2 * n + i] = fx[m, i], fy[m, i], tz[m, i]
-        v = mob @ gen
-        for i in range(n):  # remove the self terms
-            out[m, i, 0] = v[2 * i] - mu_t * fx[m, i] + kT * drift[2 * i]
-            out[m, i, 1] = v[2 * i + 1] - mu_t * fy[m, i] + kT * drift[2 * i + 1]
-            out[m, i, 2] = v[2 * n + i] - mu_r * tz[m, i]
+def _pair_velocities(xy, fx, fy, tz, params, kernel, kT, out):
+    """Parallel over configurations m: ``kernel`` is ``geometry.kernels.inplane_pair_velocity``."""
+    for m in prange(xy.shape[0]):
+        kernel(xy[m], fx[m], fy[m], tz[m], params, kT, out[m])
 
 
 def pair_velocities(fluid, positions, *, kT: float, forces, torques=None) -> np.ndarray:
@@ -66,8 +53,8 @@ def pair_velocities(fluid, positions, *, kT: float, forces, torques=None) -> np.
     t = np.zeros(pos.shape[:2]) if torques is None else np.broadcast_to(np.asarray(torques, float), pos.shape[:2])
     out = np.empty(pos.shape)
     _pair_velocities(np.ascontiguousarray(pos[..., :2]), np.ascontiguousarray(f[..., 0]),
-                     np.ascontiguousarray(f[..., 1]), np.ascontiguousarray(t), float(fluid.radius),
-                     float(fluid.viscosity), float(kT), out)
+                     np.ascontiguousarray(f[..., 1]), np.ascontiguousarray(t), fluid.kernels.params,
+                     fluid.kernels.inplane_pair_velocity, float(kT), out)
     return out
 
 

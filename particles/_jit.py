@@ -22,3 +22,23 @@ def jit(*args, parallel: bool = False, **kwargs):
     kwargs.setdefault("cache", True)
     kwargs.setdefault("nogil", True)
     return numba.njit(*args, parallel=parallel, **kwargs)
+
+
+def kernel(*args, **kwargs):
+    """:func:`jit` for a geometry kernel that compiled loops receive as an argument (``geometry.kernels``).
+
+    A jitted function passed to a jitted loop types as its dispatcher, and numba's cache keys the loop on that
+    type, which pickles the dispatcher's per-process random uuid: the loop would miss the cache in every new
+    process (measured: a full recompile). Giving the dispatcher a stable uuid (its module and qualified name)
+    keeps the cache key fixed, so a loop specialised for a geometry's kernels compiles once per machine.
+    """
+
+    def wrap(fn):
+        disp = jit(**kwargs)(fn)
+        try:
+            disp._set_uuid(f"{fn.__module__}.{fn.__qualname__}")
+        except (AttributeError, AssertionError):  # another numba: a cold cache per process, still correct
+            pass
+        return disp
+
+    return wrap(args[0]) if args and callable(args[0]) else wrap

@@ -8,16 +8,23 @@ against each other in tests/particles/test_unbounded.py).
 
 Tensor storage here: E, A (2s, 3a) as symmetric 6-vectors (xx, xy, xz, yy, yz, zz); S, B (3s, 4a) as
 symmetric 10-vectors (xxx, xxy, xxz, xyy, xyz, xzz, yyy, yyz, yzz, zzz).
+
+The second half holds the kernels that compiled integrators and continuum kernels receive through
+``Unbounded(...).kernels`` (:data:`UnboundedKernels`): each takes the float64 array ``params = [b, eta]``
+and is the only place its formula is written (in-plane pair mobility and Ito drift of the monolayer, 3D
+translational RPY, 2s/4a slip pair velocity, the monolayer two-body velocity, the pressure of a force and of
+the 2s/3s modes).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import prange
 
-from ._jit import SAFE_FASTMATH, jit
+from ._jit import SAFE_FASTMATH, jit, kernel
 
 
 @jit(inline="always", fastmath=SAFE_FASTMATH)
@@ -264,3 +271,183 @@ def flow_kernel(points, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, e
         vel[1, p] = vy
         vel[2, p] = vz
         prs[p] = pr
+
+
+# ------------------------------------------------------------------------ kernels of Unbounded(...).kernels
+@jit(inline="always")
+def _inplane_pair(r, b, eta):
+    """RPY pair functions at distance r: (a, c) of mu^TT, m of mu^RT, a_R of mu^RR_zz, drift magnitude."""
+    if r >= 2 * b:
+        a = (1 / r + 2 * b * b / (3 * r**3)) / (8 * math.pi * eta)
+        c = (1 / r - 2 * b * b / r**3) / (8 * math.pi * eta)
+        m = 1 / (8 * math.pi * eta * r * r)
+        ar = -1 / (16 * math.pi * eta * r**3)
+        d = (1 / (r * r) - 2 * b * b / r**4) / (8 * math.pi * eta)
+    else:
+        a = (1 - 9 * r / (32 * b)) / (6 * math.pi * eta * b)
+        c = (3 * r / (32 * b)) / (6 * math.pi * eta * b)
+        m = (r / b - 3 * r * r / (8 * b * b)) / (16 * math.pi * eta * b * b)
+        ar = (1 - 27 * r / (32 * b) + 5 * r**3 / (64 * b**3)) / (8 * math.pi * eta * b**3)
+        d = 1 / (64 * math.pi * eta * b * b)
+    return a, c, m, ar, d
+
+
+@kernel
+def inplane_mobility(xy, params, out, drift):
+    """Monolayer in the plane z = const: fill ``out`` (3N, 3N) with the RPY mobility (overlap form for r < 2b) on
+    ``(x_1, y_1, ..., x_N, y_N, theta_1, ..., theta_N)`` and ``drift`` (2N,) with the in-plane Ito drift
+    ``div_2D`` of its translational part, ``sum_j (1/r^2 - 2 b^2/r^4) n_ij/(8 pi eta)`` (r >= 2b; ``n/(64 pi eta
+    b^2)`` inside); ``xy`` (N, 2) [length], ``params = [b, eta]``."""
+    b, eta = params[0], params[1]
+    n = xy.shape[0]
+    mu_t = 1 / (6 * math.pi * eta * b)
+    mu_r = 1 / (8 * math.pi * eta * b**3)
+    out[:, :] = 0.0
+    drift[:] = 0.0
+    for i in range(n):
+        out[2 * i, 2 * i] = mu_t
+        out[2 * i + 1, 2 * i + 1] = mu_t
+        out[2 * n + i, 2 * n + i] = mu_r
+        for j in range(n):
+            if j == i:
+                continue
+            dx, dy = xy[i, 0] - xy[j, 0], xy[i, 1] - xy[j, 1]
+            r = math.sqrt(dx * dx + dy * dy)
+            nx, ny = dx / r, dy / r
+            a, c, m, ar, d = _inplane_pair(r, b, eta)
+            out[2 * i, 2 * j] = a + c * nx * nx
+            out[2 * i, 2 * j + 1] = c * nx * ny
+            out[2 * i + 1, 2 * j] = c * nx * ny
+            out[2 * i + 1, 2 * j + 1] = a + c * ny * ny
+            # Omega_z,i = -m (n x F_j)_z = -m (nx Fy - ny Fx); V_i = -m (n x T_j z) = m T (-ny, nx)
+            out[2 * n + i, 2 * j] = m * ny
+            out[2 * n + i, 2 * j + 1] = -m * nx
+            out[2 * i, 2 * n + j] = -m * ny
+            out[2 * i + 1, 2 * n + j] = m * nx
+            out[2 * n + i, 2 * n + j] = ar
+            drift[2 * i] += d * nx
+            drift[2 * i + 1] += d * ny
+
+
+@kernel
+def inplane_pair_velocity(xy, fx, fy, tz, params, kT, out):
+    """Two-body part ``(U_x, U_y, W_z)`` (N, 3) of the velocity of every sphere of one monolayer configuration
+    ``xy`` (N, 2) with in-plane forces ``fx, fy`` (N,) and torques ``tz`` (N,): ``M.(F, T)`` minus the self terms
+    ``mu_T F``, ``mu_R T``, plus ``kT div_2D M`` (:func:`inplane_mobility`)."""
+    b, eta = params[0], params[1]
+    n = xy.shape[0]
+    mu_t = 1 / (6 * math.pi * eta * b)
+    mu_r = 1 / (8 * math.pi * eta * b**3)
+    mob = np.empty((3 * n, 3 * n))
+    drift = np.empty(2 * n)
+    gen = np.empty(3 * n)
+    inplane_mobility(xy, params, mob, drift)
+    for i in range(n):
+        gen[2 * i], gen[2 * i + 1], gen[2 * n + i] = fx[i], fy[i], tz[i]
+    v = mob @ gen
+    for i in range(n):  # remove the self terms
+        out[i, 0] = v[2 * i] - mu_t * fx[i] + kT * drift[2 * i]
+        out[i, 1] = v[2 * i + 1] - mu_t * fy[i] + kT * drift[2 * i + 1]
+        out[i, 2] = v[2 * n + i] - mu_r * tz[i]
+
+
+@kernel
+def translational_mobility(pos, params, out):
+    """RPY translational mobility (3N, 3N) of positions (N, 3), overlap form for r < 2b; ``params = [b, eta]``."""
+    b, eta = params[0], params[1]
+    n = pos.shape[0]
+    mu_t = 1 / (6 * math.pi * eta * b)
+    out[:, :] = 0.0
+    for i in range(n):
+        for a in range(3):
+            out[3 * i + a, 3 * i + a] = mu_t
+        for j in range(n):
+            if j == i:
+                continue
+            d0, d1, d2 = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2]
+            r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            if r >= 2 * b:
+                aa = (1 / r + 2 * b * b / (3 * r**3)) / (8 * math.pi * eta)
+                cc = (1 / r - 2 * b * b / r**3) / (8 * math.pi * eta)
+            else:
+                aa = (1 - 9 * r / (32 * b)) / (6 * math.pi * eta * b)
+                cc = (3 * r / (32 * b)) / (6 * math.pi * eta * b)
+            nv = (d0 / r, d1 / r, d2 / r)
+            for a in range(3):
+                for c in range(3):
+                    out[3 * i + a, 3 * j + c] = cc * nv[a] * nv[c] + (aa if a == c else 0.0)
+
+
+@kernel
+def slip_pair_velocity(pos, p, params, v2s, v4a, out):
+    """Velocity (N, 3) of every sphere from the uniaxial 2s and 4a slip (one orientation p (3,)) of the others,
+    cut at r < 2b: ``pi^(T,2s).V^(2s) = V2s [(5/2) b^2 x phi + (4/3) b^4 grad phi]``, ``phi = x.Y2(p).x/r^5``;
+    ``pi^(T,4a).V^(4a) = -V4a b^4 [(p.x)^2 - r^2/5] (x x p)/(60 r^7)``."""
+    b = params[0]
+    n = pos.shape[0]
+    y2 = np.empty((3, 3))
+    for a in range(3):
+        for c in range(3):
+            y2[a, c] = p[a] * p[c] - (1.0 / 3.0 if a == c else 0.0)
+    out[:, :] = 0.0
+    for i in range(n):
+        for j in range(n):
+            if j == i:
+                continue
+            x = np.empty(3)
+            for a in range(3):
+                x[a] = pos[i, a] - pos[j, a]
+            r2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2]
+            r = math.sqrt(r2)
+            if r < 2 * b:
+                continue
+            if v2s != 0.0:
+                ex = y2 @ x
+                phi = (x[0] * ex[0] + x[1] * ex[1] + x[2] * ex[2]) / r**5
+                for a in range(3):
+                    grad = 2 * ex[a] / r**5 - 5 * phi * x[a] / r2
+                    out[i, a] += v2s * (2.5 * b * b * x[a] * phi + (4.0 / 3.0) * b**4 * grad)
+            if v4a != 0.0:
+                px = p[0] * x[0] + p[1] * x[1] + p[2] * x[2]
+                f = -v4a * b**4 * (px * px - r2 / 5) / (60 * r**7)
+                out[i, 0] += f * (x[1] * p[2] - x[2] * p[1])
+                out[i, 1] += f * (x[2] * p[0] - x[0] * p[2])
+                out[i, 2] += f * (x[0] * p[1] - x[1] * p[0])
+
+
+@kernel(inline="always")
+def pressure_pair(w, x0, x1, x2, r2, f0, f1, f2, E, S, params):
+    """Pressure at offset ``x = (x0, x1, x2)`` (``r2 = |x|^2``) from ``w`` spheres with body force ``f`` and the 2s,
+    3s tensors ``E`` (3, 3), ``S`` (3, 3, 3): ``(w F.x/(4 pi r^3), w [5 eta b^2 x.E.x/r^5 + (35/24) eta b^3
+    S:xxx/r^7])`` (force part, slip part); ``params = [b, eta]``."""
+    b, eta = params[0], params[1]
+    c2 = 5.0 * eta * b * b
+    c3 = (35.0 / 24.0) * eta * b**3
+    r = np.sqrt(r2)
+    ir3 = 1.0 / (r2 * r)
+    pf = w * (f0 * x0 + f1 * x1 + f2 * x2) * ir3 / (4 * np.pi)
+    xs = (x0, x1, x2)
+    exx = 0.0
+    sxxx = 0.0
+    for a in range(3):
+        for c in range(3):
+            exx += E[a, c] * xs[a] * xs[c]
+            for d in range(3):
+                sxxx += S[a, c, d] * xs[a] * xs[c] * xs[d]
+    return pf, w * (c2 * exx * ir3 / r2 + c3 * sxxx * ir3 / (r2 * r2))
+
+
+class UnboundedKernels(NamedTuple):
+    """The compiled kernels of :class:`particles.Unbounded` (``fluid.kernels``); every one takes ``params``."""
+
+    params: np.ndarray
+    inplane_mobility: object
+    inplane_pair_velocity: object
+    translational_mobility: object
+    slip_pair_velocity: object
+    pressure_pair: object
+
+
+def unbounded_kernels(b: float, eta: float) -> UnboundedKernels:
+    return UnboundedKernels(np.array([float(b), float(eta)]), inplane_mobility, inplane_pair_velocity,
+                            translational_mobility, slip_pair_velocity, pressure_pair)

@@ -10,6 +10,12 @@ Each term exists three ways: the numpy pair kernels of :mod:`particles.greens.un
 operators :meth:`Unbounded.mobility_matrix` / :meth:`Unbounded.propulsion_matrix`, and the compiled
 matrix-free actions used by :meth:`Unbounded.rigid_body_motion`, :meth:`Unbounded.flow`,
 :meth:`Unbounded.pressure`.
+
+:class:`Unbounded` is the geometry ``"unbounded"`` of :mod:`particles.geometry`: besides the operators above it
+gives the one-body :meth:`~Unbounded.self_mobility`, the (zero) :meth:`~Unbounded.mobility_divergence`, the
+monolayer restriction ``inplane(normal)`` with its in-plane Ito drift, the numpy pair kernels ``greens`` (for the
+closures) and the compiled ``kernels`` that the compiled integrators, closure testing and continuum pressure call
+(:mod:`particles._unbounded_kernels`). No other module writes these formulas (``tests/test_layout.py``).
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _validate as _v
+from .geometry import Geometry
 from .greens import unbounded as _g
 from .harmonics import compact_basis
 from .modes import ACTIVE_MODES, MODE_RANK, SlipModes
@@ -36,7 +43,7 @@ def _soa_sym(full: np.ndarray, rank: int) -> np.ndarray:
     return np.ascontiguousarray(np.stack([full[(slice(None),) + k] for k in idx]))
 
 
-class Unbounded:
+class Unbounded(Geometry, name="unbounded"):
     """Spheres of radius ``b`` in an unbounded fluid of viscosity ``eta``.
 
     Args:
@@ -44,23 +51,62 @@ class Unbounded:
         viscosity: fluid viscosity eta > 0 [force time / length^2].
     """
 
-    def __init__(self, radius: float, viscosity: float):
-        self.radius = _v.positive_scalar(radius, "radius")
-        self.viscosity = _v.positive_scalar(viscosity, "viscosity")
-
-    def __repr__(self) -> str:
-        return f"Unbounded(radius={self.radius!r}, viscosity={self.viscosity!r})"
+    greens = _g
 
     # --------------------------------------------------------------------------- one body
-    @property
-    def mu_t(self) -> float:
-        """One-body translational mobility ``1/(6 pi eta b)``."""
-        return 1.0 / (6 * np.pi * self.viscosity * self.radius)
+    def self_mobility(self, positions) -> np.ndarray:
+        """One-body mobility (N, 6, 6): ``diag(mu_T I, mu_R I)`` at every position (no boundary)."""
+        pos = _v.positions(positions)
+        out = np.zeros((pos.shape[0], 6, 6))
+        out[:, :3, :3] = self.mu_t * np.eye(3)
+        out[:, 3:, 3:] = self.mu_r * np.eye(3)
+        return out
+
+    def mobility_divergence(self, positions) -> np.ndarray:
+        """``div mu`` (6N,): zero, RPY with its overlap form is divergence-free in 3D (Donev & Vanden-Eijnden 2014)."""
+        pos = _v.positions(positions)
+        return np.zeros(6 * pos.shape[0])
+
+    def inplane_divergence(self, positions, normal) -> np.ndarray:
+        """In-plane Ito drift per unit kT (6N,) of spheres in the plane with unit normal ``normal``.
+
+        The in-plane block ``mu_ab = a(r) delta_ab + c(r) n_a n_b`` of RPY is compressible in 2D:
+        ``sum_j d_{R_j,b} mu_{ia,jb} = sum_{j != i} m(r_ij) n_ij,a`` with ``m = (1/r^2 - 2 b^2/r^4)/(8 pi eta)``
+        for r >= 2b and ``1/(64 pi eta b^2)`` inside (:func:`particles.greens.unbounded.inplane_drift`), ``r, n``
+        the in-plane separation and its direction; rotational rows zero (``div_2D mu^RT = 0``).
+        """
+        b, eta = self.radius, self.viscosity
+        normal = np.asarray(normal, float)
+        pos = np.asarray(positions, float)
+        d = pos[:, None, :] - pos[None, :, :]
+        d = d - np.einsum("ija,a->ij", d, normal)[..., None] * normal
+        r = np.linalg.norm(d, axis=-1)
+        np.fill_diagonal(r, np.inf)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mag = _g.inplane_drift(r, b, eta)
+            n = np.where(r[..., None] > 0, d / r[..., None], 0.0)
+        mag[~np.isfinite(r)] = 0.0
+        out = np.zeros(6 * len(pos))
+        out[: 3 * len(pos)] = (mag[..., None] * n).sum(axis=1).ravel()
+        return out
+
+    def inplane_pair_divergence(self, offsets, normal) -> np.ndarray:
+        """``m(r) n`` (..., 2) at in-plane offsets (..., 2) in tangent coordinates, 0 at r = 0
+        (:meth:`inplane_divergence`, :func:`particles.greens.unbounded.inplane_drift`; isotropic in the plane)."""
+        x = offsets
+        rr = np.sqrt((x**2).sum(-1))
+        safe = np.where(rr > 0, rr, 1.0)
+        mag = _g.inplane_drift(safe, self.radius, self.viscosity)
+        return np.where((rr > 0)[..., None], (mag / safe)[..., None] * x, 0.0)
 
     @property
-    def mu_r(self) -> float:
-        """One-body rotational mobility ``1/(8 pi eta b^3)``."""
-        return 1.0 / (8 * np.pi * self.viscosity * self.radius**3)
+    def kernels(self):
+        """Compiled kernels (:class:`particles._unbounded_kernels.UnboundedKernels`, ``params = [b, eta]``): the
+        in-plane mobility and drift, the monolayer two-body velocity, the 3D translational RPY mobility, the 2s/4a
+        slip pair velocity and the pressure pair function."""
+        from ._unbounded_kernels import unbounded_kernels
+
+        return unbounded_kernels(self.radius, self.viscosity)  # built on access: the geometry stays plain to pickle
 
     def stresslet(self, modes: SlipModes, kind: str = "particle") -> np.ndarray:
         """One-body stresslet (N, 3, 3) of free spheres, exact (only the 2s mode contributes).

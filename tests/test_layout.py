@@ -1,9 +1,14 @@
-"""Architecture: particles imports neither closures nor smolu; the README example runs."""
+"""Architecture: particles imports neither closures nor smolu; hydrodynamic formulas live in the geometry modules
+only; the README example runs."""
 
 import ast
+import io
+import os
 import pathlib
+import re
 import subprocess
 import sys
+import tokenize
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -22,6 +27,67 @@ def _imports(package: str) -> set[str]:
 def test_dependency_direction():
     assert not _imports("particles") & {"closures", "smolu"}
     assert "smolu" not in _imports("closures")
+
+
+#: modules allowed to write hydrodynamic formulas: the geometries and their kernels (docs/architecture.md, section 1)
+GEOMETRY_MODULES = ("particles/geometry.py", "particles/unbounded.py", "particles/_unbounded_kernels.py",
+                    "particles/greens/")
+#: signatures of the RPY mobilities, the in-plane drift, the slip pair velocities and the pressure constants
+MOBILITY_SIGNATURES = (
+    r"\b[68]\s*\*\s*(np|math)\.pi\s*\*\s*eta",  # 1/(6 pi eta b), 1/(8 pi eta r), 1/(8 pi eta b^3)
+    r"\b(16|64)\s*\*\s*(np|math)\.pi\s*\*\s*eta",  # mu^RR, mu^RT overlap form, in-plane drift inside 2b
+    r"\b2\s*\*\s*b\s*(\*\s*b|\*\*\s*2)\s*/\s*\(?\s*3",  # RPY far field 2 b^2/(3 r^3)
+    r"\b2\s*\*\s*b\s*(\*\s*b|\*\*\s*2)\s*/\s*r\w*\s*\*\*\s*4",  # in-plane drift 2 b^2/r^4
+    r"\b9\s*\*\s*r\w*\s*/\s*\(?\s*32",  # overlap form 1 - 9 r/(32 b)
+    r"\b35(\.0)?\s*/\s*24",  # 3s pressure (35/24) eta b^3
+    r"\b5(\.0)?\s*\*\s*eta\s*\*\s*b",  # 2s pressure 5 eta b^2
+    r"\b4(\.0)?\s*/\s*3(\.0)?\)?\s*\*\s*b\s*\*\*\s*4",  # 2s propulsion (4/3) b^4 grad phi
+    r"\b60\s*\*\s*r\w*\s*\*\*\s*7",  # 4a propulsion b^4/(60 r^7)
+)
+
+
+def _code_lines(path: pathlib.Path):
+    """(line number, code) of a module with strings and comments blanked (docstrings may quote formulas)."""
+    text = path.read_text()
+    lines = text.splitlines()
+    for tok in tokenize.generate_tokens(io.StringIO(text).readline):
+        if tok.type in (tokenize.STRING, tokenize.COMMENT):
+            (r0, c0), (r1, c1) = tok.start, tok.end
+            for r in range(r0, r1 + 1):
+                lo = c0 if r == r0 else 0
+                hi = c1 if r == r1 else len(lines[r - 1])
+                lines[r - 1] = lines[r - 1][:lo] + " " * (hi - lo) + lines[r - 1][hi:]
+    return enumerate(lines, 1)
+
+
+def _formula_copies(root: pathlib.Path) -> list[str]:
+    hits = []
+    for package in ("particles", "closures", "smolu"):
+        for path in sorted((root / package).rglob("*.py")):
+            rel = path.relative_to(root).as_posix()
+            if any(rel == g or (g.endswith("/") and rel.startswith(g)) for g in GEOMETRY_MODULES):
+                continue
+            for no, line in _code_lines(path):
+                if any(re.search(p, line) for p in MOBILITY_SIGNATURES):
+                    hits.append(f"{rel}:{no}: {line.strip()}")
+    return hits
+
+
+def test_mobility_formulas_only_in_the_geometry_modules():
+    """Every integrator, closure and model takes its hydrodynamics from the geometry object (``geometry.kernels``,
+    ``geometry.greens``, ``geometry.inplane(...)``); a retyped formula is a second source that can drift.
+    ``SMOLU_LAYOUT_ROOT`` points the scan at another tree (the original one, to see that it fails there)."""
+    root = pathlib.Path(os.environ.get("SMOLU_LAYOUT_ROOT", ROOT))
+    hits = _formula_copies(root)
+    assert not hits, "hydrodynamic formulas outside the geometry modules:\n" + "\n".join(hits)
+
+
+def test_formula_scan_sees_a_copy(tmp_path):
+    """The scan finds a retyped RPY coefficient in code (and not in a docstring): the test above can fail."""
+    (tmp_path / "particles").mkdir()
+    (tmp_path / "particles" / "copy.py").write_text(
+        '"""mu_T = 1/(6 * np.pi * eta * b)"""\n\ndef f(b, eta):\n    return 1 / (6 * np.pi * eta * b)\n')
+    assert _formula_copies(tmp_path) == ["particles/copy.py:4: return 1 / (6 * np.pi * eta * b)"]
 
 
 def test_flow_example_writes_its_results(tmp_path):

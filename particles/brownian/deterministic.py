@@ -25,29 +25,42 @@ class Trajectory:
     solution: object
 
 
-def integrate_deterministic(fluid, positions, orientations, t_span, *, fields=None, slip: dict | None = None,
-                            t_eval=None, method: str = "RK45", rtol: float = 1e-8, atol: float = 1e-10) -> Trajectory:
+def integrate_deterministic(geometry, positions, orientations, t_span, *, v0: float = 0.0, omega: float = 0.0,
+                            slip: dict | None = None, fields=None, t_eval=None, method: str = "RK45",
+                            rtol: float = 1e-8, atol: float = 1e-10) -> Trajectory:
     """Integrate ``dR/dt = V(R, p)``, ``dp/dt = Omega(R, p) x p`` from ``t_span[0]`` to ``t_span[1]``.
 
     Args:
-        fluid: geometry (e.g. :class:`particles.Unbounded`); positions, orientations ((N, 3)).
-        fields: body forces and torques (:mod:`.forces`); slip: uniaxial amplitudes (``vs``, ``V2s``, ...).
+        geometry: geometry (e.g. :class:`particles.Unbounded`); positions, orientations ((N, 3)).
+        v0: self-propulsion ``V^A = v0 p`` [length/time]; omega: self-rotation ``Omega^A = omega p`` [1/time].
+        slip: higher uniaxial amplitudes ``{"V2s", "V3t", "V3a", "V3s", "V4a"}`` [velocity] (as the integrators).
+        fields: body forces and torques (:mod:`particles.fields`), evaluated at the time t.
         t_eval, method, rtol, atol: passed to :func:`scipy.integrate.solve_ivp`.
     """
+    from .integrators import SLIP_MODES, _check_slip, _field_evaluator
+
+    fluid = geometry
     pos = _v.positions(positions)
     ori = _v.array(orientations, "orientations", pos.shape)
     ori = ori / np.linalg.norm(ori, axis=1, keepdims=True)
     n = pos.shape[0]
-    slip = dict(slip or {})
+    slip = {k: v for k, v in _check_slip(slip, SLIP_MODES, "deterministic").items() if v != 0}
+    for name, val in (("vs", v0), ("ws", omega)):
+        x = float(val)
+        if not np.isfinite(x):
+            raise ValueError(f"{'v0' if name == 'vs' else 'omega'} must be a finite number, got {val!r}")
+        if x != 0:
+            slip[name] = x
+    evaluate = _field_evaluator(fields)
     b = fluid.radius
 
-    def rhs(_t, y):
+    def rhs(t, y):
         r = y[: 3 * n].reshape(n, 3)
         p = y[3 * n:].reshape(n, 3)
         p = p / np.linalg.norm(p, axis=1, keepdims=True)
         F = T = None
-        if fields is not None:
-            F, T = fields.forces_torques(r, p)
+        if evaluate is not None:
+            F, T = evaluate(r, p, t)
         modes = SlipModes.uniaxial(p, radius=b, **slip) if slip else None
         V, W = fluid.rigid_body_motion(r, forces=F, torques=T, modes=modes)
         return np.concatenate([V.ravel(), np.cross(W, p).ravel()])

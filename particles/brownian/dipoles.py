@@ -25,7 +25,9 @@ from numba import prange
 
 from .. import _validate as _v
 from .._jit import jit
-from .integrators import EnsembleState, SimulationError, _first_realization
+from .. import fields as _f
+from .integrators import (EnsembleState, _check_common, _check_slip, _field_parts, _first_realization, _n_steps,
+                          _raise_failures)
 from .rng import normal, stream_states
 
 __all__ = ["make_fixed_orientation_integrator", "translational_mobility", "slip_pair_velocity"]
@@ -33,69 +35,23 @@ __all__ = ["make_fixed_orientation_integrator", "translational_mobility", "slip_
 OK, NAN, JUMP = 0, 1, 2
 
 
-@jit
-def translational_mobility(pos, b, eta, out):
-    """RPY translational mobility (3N, 3N) of positions (N, 3), overlap form for r < 2b."""
-    n = pos.shape[0]
-    mu_t = 1 / (6 * math.pi * eta * b)
-    out[:, :] = 0.0
-    for i in range(n):
-        for a in range(3):
-            out[3 * i + a, 3 * i + a] = mu_t
-        for j in range(n):
-            if j == i:
-                continue
-            d0, d1, d2 = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2]
-            r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            if r >= 2 * b:
-                aa = (1 / r + 2 * b * b / (3 * r**3)) / (8 * math.pi * eta)
-                cc = (1 / r - 2 * b * b / r**3) / (8 * math.pi * eta)
-            else:
-                aa = (1 - 9 * r / (32 * b)) / (6 * math.pi * eta * b)
-                cc = (3 * r / (32 * b)) / (6 * math.pi * eta * b)
-            nv = (d0 / r, d1 / r, d2 / r)
-            for a in range(3):
-                for c in range(3):
-                    out[3 * i + a, 3 * j + c] = cc * nv[a] * nv[c] + (aa if a == c else 0.0)
+def translational_mobility(fluid, pos, out):
+    """Fill ``out`` (3N, 3N) with the translational mobility of ``fluid`` at positions (N, 3) (C-contiguous): the
+    compiled kernel ``fluid.kernels.translational_mobility`` (unbounded: RPY, overlap form for r < 2b)."""
+    k = fluid.kernels
+    k.translational_mobility(pos, k.params, out)
 
 
-@jit
-def slip_pair_velocity(pos, p, b, v2s, v4a, out):
-    """Velocity (N, 3) of every sphere from the 2s and 4a slip of the others (module docstring), cut at r < 2b."""
-    n = pos.shape[0]
-    y2 = np.empty((3, 3))
-    for a in range(3):
-        for c in range(3):
-            y2[a, c] = p[a] * p[c] - (1.0 / 3.0 if a == c else 0.0)
-    out[:, :] = 0.0
-    for i in range(n):
-        for j in range(n):
-            if j == i:
-                continue
-            x = np.empty(3)
-            for a in range(3):
-                x[a] = pos[i, a] - pos[j, a]
-            r2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2]
-            r = math.sqrt(r2)
-            if r < 2 * b:
-                continue
-            if v2s != 0.0:
-                ex = y2 @ x
-                phi = (x[0] * ex[0] + x[1] * ex[1] + x[2] * ex[2]) / r**5
-                for a in range(3):
-                    grad = 2 * ex[a] / r**5 - 5 * phi * x[a] / r2
-                    out[i, a] += v2s * (2.5 * b * b * x[a] * phi + (4.0 / 3.0) * b**4 * grad)
-            if v4a != 0.0:
-                px = p[0] * x[0] + p[1] * x[1] + p[2] * x[2]
-                f = -v4a * b**4 * (px * px - r2 / 5) / (60 * r**7)
-                out[i, 0] += f * (x[1] * p[2] - x[2] * p[1])
-                out[i, 1] += f * (x[2] * p[0] - x[0] * p[2])
-                out[i, 2] += f * (x[0] * p[1] - x[1] * p[0])
+def slip_pair_velocity(fluid, pos, p, v2s, v4a, out):
+    """Fill ``out`` (N, 3) with the velocity of every sphere from the 2s and 4a slip of the others (module
+    docstring): the compiled kernel ``fluid.kernels.slip_pair_velocity``, cut at r < 2b."""
+    k = fluid.kernels
+    k.slip_pair_velocity(pos, p, k.params, v2s, v4a, out)
 
 
 @jit(parallel=True)
-def _run(pos, rng, nsteps, dt, b, eta, kT, v0, p, v2s, v4a, big_r, k_c, weight, max_jump, status, fail_step,
-         fail_particle):
+def _run(pos, rng, nsteps, dt, params, mobility, slip_velocity, kT, v0, p, v2s, v4a, big_r, k_c, weight, max_jump,
+         status, fail_step, fail_particle):
     m_tot, n = pos.shape[0], pos.shape[1]
     amp = math.sqrt(2 * kT * dt)
     for m in prange(m_tot):
@@ -109,8 +65,8 @@ def _run(pos, rng, nsteps, dt, b, eta, kT, v0, p, v2s, v4a, big_r, k_c, weight, 
         xi = np.empty(3 * n)
         move = np.empty((n, 3))
         for step in range(nsteps):
-            translational_mobility(x, b, eta, mob)
-            slip_pair_velocity(x, p, b, v2s, v4a, slip)
+            mobility(x, params, mob)
+            slip_velocity(x, p, params, v2s, v4a, slip)
             for i in range(n):
                 r = math.sqrt(x[i, 0] ** 2 + x[i, 1] ** 2 + x[i, 2] ** 2)
                 g = -k_c * (r - big_r) / r if r > big_r else 0.0
@@ -144,43 +100,71 @@ def _run(pos, rng, nsteps, dt, b, eta, kT, v0, p, v2s, v4a, big_r, k_c, weight, 
         pos[m, :, :] = x
 
 
-def make_fixed_orientation_integrator(fluid, *, kT: float, dt: float, orientation=(0.0, 0.0, 1.0), v0: float = 0.0,
-                                      V2s: float = 0.0, V4a: float = 0.0, confinement=None, weight: float = 0.0,
-                                      max_jump: float | None = None):
+def _fixed_orientation_fields(fields, kc_check):
+    """(R, k_c, weight) of the fields the compiled fixed-orientation path carries."""
+    supported = "SphericalConfinement(form='smooth') and Gravity (a static weight along -z)"
+    big_r, k_c, weight = np.inf, 0.0, 0.0
+    for f in _field_parts(fields):
+        if getattr(f, "time_dependent", False):
+            raise ValueError(f"fields: the fixed-orientation integrator carries static fields only, got the "
+                             f"time-dependent {type(f).__name__}; supported: {supported}")
+        if type(f) is _f.SphericalConfinement:
+            if getattr(f, "form", None) != "smooth":
+                raise ValueError(f"fields: the confinement must be a SphericalConfinement with form='smooth', got "
+                                 f"form={getattr(f, 'form', None)!r}; supported: {supported}")
+            if np.isfinite(big_r):
+                raise ValueError(f"fields: one SphericalConfinement only; supported: {supported}")
+            big_r, k_c = float(f.R), float(f.kc)
+        elif isinstance(f, _f.ConstantForce) and type(f) in (_f.ConstantForce, _f.Gravity):
+            if f.force[0] != 0 or f.force[1] != 0 or f.force[2] > 0:
+                raise ValueError(f"fields: the fixed-orientation integrator carries a weight along -z only, got the "
+                                 f"force {f.force.tolist()}; supported: {supported}")
+            weight += -float(f.force[2])
+        else:
+            raise ValueError(f"fields: {type(f).__name__} is not carried by the fixed-orientation integrator; "
+                             f"supported: {supported}")
+    kc_check(k_c)
+    return big_r, k_c, weight
+
+
+def make_fixed_orientation_integrator(geometry, *, kT: float, dt: float, v0: float = 0.0, omega: float = 0.0,
+                                      slip=None, fields=None, max_jump: float | None = None,
+                                      orientation=(0.0, 0.0, 1.0)):
     """Factory ``init, step`` (module docstring).
 
     Args:
-        fluid: :class:`particles.Unbounded`. kT >= 0, dt > 0. orientation: the fixed p (normalised).
-        v0: self-propulsion along p; V2s, V4a: uniaxial slip amplitudes (velocity units).
-        confinement: :class:`particles.fields.SphericalConfinement` with ``form="smooth"`` (or None).
-        weight: buoyant weight w >= 0 (force ``-w z_hat``). max_jump: largest displacement per step (default b).
+        geometry: :class:`particles.Unbounded`. kT >= 0 [energy], dt > 0 [time].
+        v0: self-propulsion along p [length/time]. omega: must be 0 (p is held fixed; the kernel carries no
+            rotlet of a self-rotation).
+        slip: ``{"V2s": .., "V4a": ..}`` uniaxial slip amplitudes [velocity]; other modes raise ValueError.
+        fields: :class:`particles.fields.SphericalConfinement` with ``form="smooth"`` and/or
+            :class:`particles.fields.Gravity` (weight w: force ``-w z_hat``); others raise ValueError.
+        max_jump: largest displacement per step (default b).
+        orientation: the fixed p (normalised).
 
-    ``init(positions (N, 3) or (M, N, 3), *, realizations, seed, first=0)``; ``step(state, n_steps)``.
+    ``init(positions (N, 3) or (M, N, 3), orientations=None, *, realizations, seed, first=0)`` (orientations, if
+    given, must all be the fixed p); ``step(state, n_steps)`` raises :class:`~.integrators.SimulationError`
+    (semantics of :mod:`.integrators`).
     """
-    kT = float(kT)
-    if not np.isfinite(kT) or kT < 0:
-        raise ValueError(f"kT must be finite and >= 0, got {kT!r}")
-    dt = _v.positive_scalar(dt, "dt")
+    b, eta = float(geometry.radius), float(geometry.viscosity)
+    kT, dt, v0, omega, max_jump = _check_common(kT, dt, v0, omega, max_jump, b)
+    if omega != 0:
+        raise ValueError(f"omega must be 0 for the fixed-orientation integrator (p is held fixed), got {omega!r}")
+    amps = _check_slip(slip, ("V2s", "V4a"), "fixed-orientation")
+    V2s, V4a = amps.get("V2s", 0.0), amps.get("V4a", 0.0)
     p = np.asarray(orientation, float)
     if p.shape != (3,) or not np.linalg.norm(p) > 0:
         raise ValueError(f"orientation must be a non-zero 3-vector, got {orientation!r}")
     p = p / np.linalg.norm(p)
-    for name, v in (("v0", v0), ("V2s", V2s), ("V4a", V4a), ("weight", weight)):
-        if not np.isfinite(v):
-            raise ValueError(f"{name} must be finite, got {v!r}")
-    if weight < 0:
-        raise ValueError(f"weight must be >= 0, got {weight!r}")
-    big_r, k_c = np.inf, 0.0
-    if confinement is not None:
-        if getattr(confinement, "form", None) != "smooth":
-            raise ValueError("confinement must be a SphericalConfinement with form='smooth'")
-        big_r, k_c = float(confinement.R), float(confinement.kc)
-        if k_c * fluid.mu_t * dt > 0.5:
-            raise ValueError(f"dt = {dt:g} too large for the confinement: mu_T k_c dt must be <= 0.5")
-    b, eta = float(fluid.radius), float(fluid.viscosity)
-    max_jump = float(b if max_jump is None else _v.positive_scalar(max_jump, "max_jump"))
 
-    def init(positions, *, realizations: int | None = None, seed=None, first: int = 0) -> EnsembleState:
+    def kc_check(k_c):
+        if k_c * geometry.mu_t * dt > 0.5:
+            raise ValueError(f"dt = {dt:g} too large for the confinement: mu_T k_c dt must be <= 0.5")
+
+    big_r, k_c, weight = _fixed_orientation_fields(fields, kc_check)
+
+    def init(positions, orientations=None, *, realizations: int | None = None, seed=None,
+             first: int = 0) -> EnsembleState:
         first = _first_realization(first)
         pos = np.asarray(positions, dtype=float)
         if pos.ndim == 2:
@@ -189,24 +173,26 @@ def make_fixed_orientation_integrator(fluid, *, kT: float, dt: float, orientatio
             pos = np.repeat(pos[None], int(realizations), axis=0)
         if pos.ndim != 3 or pos.shape[2] != 3 or not np.all(np.isfinite(pos)):
             raise ValueError(f"positions must be finite with shape (M, N, 3), got {pos.shape}")
+        if orientations is not None:
+            o = np.asarray(orientations, dtype=float)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                o = o / np.linalg.norm(o, axis=-1, keepdims=True)
+            if not np.all(np.abs(np.broadcast_to(o, pos.shape) - p) <= 1e-12):
+                raise ValueError(f"orientations must all be the fixed orientation {p.tolist()} of this integrator "
+                                 "(or None)")
         ori = np.broadcast_to(p, pos.shape).copy()
         return EnsembleState(pos.copy(), ori, stream_states(seed, pos.shape[0], first), 0, dt)
 
     def step(state: EnsembleState, n_steps: int) -> EnsembleState:
-        n_steps = int(n_steps)
+        n_steps = _n_steps(n_steps)
         m = state.positions.shape[0]
+        start = state.step
         status = np.zeros(m, np.int64)
-        fail_step = np.zeros(m, np.int64)
-        fail_particle = np.zeros(m, np.int64)
-        _run(state.positions, state.rng, n_steps, dt, b, eta, kT, float(v0), p, float(V2s), float(V4a), big_r, k_c,
-             float(weight), max_jump, status, fail_step, fail_particle)
-        bad = np.flatnonzero(status != OK)
-        if len(bad):
-            k = int(bad[0])
-            what = "NaN in the displacement" if status[k] == NAN else f"displacement larger than max_jump = {max_jump:g}"
-            raise SimulationError(f"{what} in realization {k} at step {state.step + int(fail_step[k])}, particle "
-                                  f"{int(fail_particle[k])}; reduce dt", state)
-        state.step += n_steps
-        return state
+        fail_step = np.full(m, -1, np.int64)
+        fail_particle = np.full(m, -1, np.int64)
+        _run(state.positions, state.rng, n_steps, dt, geometry.kernels.params,
+             geometry.kernels.translational_mobility, geometry.kernels.slip_pair_velocity, kT, v0, p, V2s, V4a,
+             big_r, k_c, weight, max_jump, status, fail_step, fail_particle)
+        return _raise_failures(state, n_steps, start, status, fail_step, fail_particle, max_jump, "reduce dt")
 
     return init, step

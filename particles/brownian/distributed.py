@@ -161,20 +161,18 @@ def _chunk_kwargs(kwargs: dict, m: int, first: int, stop: int, base: int) -> dic
 
 
 def _slice_state(state, first: int, stop: int):
-    if isinstance(state, EnsembleState):
-        return EnsembleState(state.positions[first:stop].copy(), state.orientations[first:stop].copy(),
-                             state.rng[first:stop].copy(), state.step, state.dt)
-    return type(state)(state.positions[first:stop].copy(), state.orientations[first:stop].copy(),
-                       list(state.rngs[first:stop]), state.step, state.dt)
+    rng = state.rng[first:stop].copy() if isinstance(state.rng, np.ndarray) else list(state.rng[first:stop])
+    return EnsembleState(state.positions[first:stop].copy(), state.orientations[first:stop].copy(), rng, state.step,
+                         state.dt)
 
 
 def _merge_states(states):
     s0 = states[0]
     pos = np.concatenate([s.positions for s in states])
     ori = np.concatenate([s.orientations for s in states])
-    if isinstance(s0, EnsembleState):
+    if isinstance(s0.rng, np.ndarray):
         return EnsembleState(pos, ori, np.concatenate([s.rng for s in states]), s0.step, s0.dt)
-    return type(s0)(pos, ori, [g for s in states for g in s.rngs], s0.step, s0.dt)
+    return EnsembleState(pos, ori, [g for s in states for g in s.rng], s0.step, s0.dt)
 
 
 def _checkpoint_step(path) -> int:
@@ -185,12 +183,12 @@ def _checkpoint_step(path) -> int:
 
 
 def _run_chunk(kind: str, kwargs: dict):
-    """Worker task: the serial run of one chunk. SimulationError does not pickle (its ``state``
-    argument), so it comes back as a value and is raised again on the client."""
+    """Worker task: the serial run of one chunk; a SimulationError comes back as a value (message, state,
+    step, realization within the chunk, particle, reason) and is raised again on the client."""
     try:
         return "ok", _RUNNERS[kind](**kwargs)
     except SimulationError as err:
-        return "failed", (str(err), err.state)
+        return "failed", (str(err), err.state, err.step, err.realization, err.particle, err.reason)
 
 
 # ---------------------------------------------------------------------------------------------- ensembles
@@ -221,7 +219,8 @@ def run_ensemble_distributed(kind: str, *, scheduler=None, n_workers: int = 2, c
     Raises:
         ValueError: unknown ``kind``, bad ``n_workers``/``chunks``/``scheduler``, unknown or bad run
             arguments (checked on the client before anything is sent), checkpoints of other parameters.
-        SimulationError: a chunk stopped (NaN, step too large); ``state`` holds that chunk's state.
+        SimulationError: a chunk stopped (NaN, step too large); ``state`` holds that chunk's state,
+            ``realization`` the failing realization's index in the whole run (counted from ``first_realization``).
     """
     if kind not in _RUNNERS:
         raise ValueError(f"kind must be one of {sorted(_RUNNERS)}, got {kind!r}")
@@ -266,9 +265,11 @@ def run_ensemble_distributed(kind: str, *, scheduler=None, n_workers: int = 2, c
 
     for (status, value), (a, b) in zip(results, bounds):
         if status == "failed":
-            message, state = value
+            message, state, step, realization, particle, reason = value
             raise SimulationError(f"chunk of realizations {base + a} .. {base + b - 1} (realization indices below "
-                                  f"count from {base + a}): {message}", state)
+                                  f"count from {base + a}): {message}", state, step=step,
+                                  realization=None if realization is None else a + realization, particle=particle,
+                                  reason=reason)
     parts = [value for _, value in results]
     if len({p.state.step for p in parts}) > 1:
         raise RuntimeError(f"chunks ended at different steps {[p.state.step for p in parts]}: some chunk checkpoints "

@@ -32,13 +32,13 @@ class EnsembleResult:
 
 
 def _state_arrays(state) -> dict:
-    """Arrays and attributes that define an ideal (EnsembleState) or hydrodynamic (HydroState) state."""
+    """Arrays and attributes that define a state: xoshiro streams (compiled kinds) or Generators (hydrodynamic)."""
     out = {"positions": state.positions, "orientations": state.orientations}
-    if isinstance(state, EnsembleState):
+    if isinstance(state.rng, np.ndarray):
         out["rng"] = state.rng
     else:
-        out["rng_states"] = json.dumps([g.bit_generator.state for g in state.rngs])
-        out["rng_kind"] = type(state.rngs[0].bit_generator).__name__ if state.rngs else "PCG64"
+        out["rng_states"] = json.dumps([g.bit_generator.state for g in state.rng])
+        out["rng_kind"] = type(state.rng[0].bit_generator).__name__ if state.rng else "PCG64"
     return out
 
 
@@ -67,8 +67,6 @@ def read_checkpoint(path):
     """``(state, params, times, sample_positions, sample_orientations)`` of a checkpoint file."""
     import h5py
 
-    from .hydro import HydroState
-
     with h5py.File(path, "r") as f:
         pos, ori = f["positions"][()], f["orientations"][()]
         step, dt = int(f.attrs["step"]), float(f.attrs["dt"])
@@ -81,7 +79,7 @@ def read_checkpoint(path):
                 bg = kind()
                 bg.state = st
                 rngs.append(np.random.Generator(bg))
-            state = HydroState(pos, ori, rngs, step, dt)
+            state = EnsembleState(pos, ori, rngs, step, dt)
         return (state, json.loads(f.attrs["params"]), list(f["sample_times"][()]), list(f["sample_positions"][()]),
                 list(f["sample_orientations"][()]))
 
@@ -126,7 +124,8 @@ def _common_params(fluid, kT, dt, realizations, seed, fields, first_realization=
 
 
 def run_ideal_ensemble(fluid, *, positions, orientations, realizations: int, n_steps: int, kT: float, dt: float,
-                       seed=0, vs: float = 0.0, ws: float = 0.0, fields=None, plane=None, sample_every: int | None = None,
+                       seed=0, v0: float = 0.0, omega: float = 0.0, fields=None, plane=None,
+                       sample_every: int | None = None,
                        checkpoint=None, checkpoint_every: int | None = None, resume: bool = True,
                        first_realization: int = 0) -> EnsembleResult:
     """Run (or resume) M realizations of the compiled ideal path for ``n_steps`` steps in total.
@@ -139,15 +138,16 @@ def run_ideal_ensemble(fluid, *, positions, orientations, realizations: int, n_s
     same random streams (how :mod:`.distributed` splits an ensemble into chunks).
     """
     params = _common_params(fluid, kT, dt, realizations, seed, fields, first_realization)
-    params.update(vs=float(vs), ws=float(ws), plane=None if plane is None else list(map(float, plane)))
-    init, step = make_ideal_integrator(fluid, kT=kT, dt=dt, vs=vs, ws=ws, fields=fields, plane=plane)
+    params.update(v0=float(v0), omega=float(omega), plane=None if plane is None else list(map(float, plane)))
+    init, step = make_ideal_integrator(fluid, kT=kT, dt=dt, v0=v0, omega=omega, fields=fields, plane=plane)
     return _run(init, step, params, positions=positions, orientations=orientations, realizations=realizations,
                 seed=seed, n_steps=n_steps, sample_every=sample_every, checkpoint=checkpoint,
                 checkpoint_every=checkpoint_every, resume=resume, first_realization=first_realization)
 
 
 def run_hydro_ensemble(fluid, *, positions, orientations, realizations: int, n_steps: int, kT: float, dt: float,
-                       seed=0, fields=None, slip: dict | None = None, noise: str = "cholesky", tol: float = 1e-3,
+                       seed=0, v0: float = 0.0, omega: float = 0.0, slip: dict | None = None, fields=None,
+                       noise: str = "cholesky", tol: float = 1e-3,
                        plane=None, sample_every: int | None = None, checkpoint=None, checkpoint_every: int | None = None,
                        resume: bool = True, first_realization: int = 0) -> EnsembleResult:
     """Run (or resume) M realizations with full hydrodynamic interactions (:mod:`.hydro`); each
@@ -156,10 +156,10 @@ def run_hydro_ensemble(fluid, *, positions, orientations, realizations: int, n_s
     from .hydro import make_hydrodynamic_integrator
 
     params = _common_params(fluid, kT, dt, realizations, seed, fields, first_realization)
-    params.update(slip={k: float(v) for k, v in (slip or {}).items()}, noise=str(noise), tol=float(tol),
-                  plane=None if plane is None else list(map(float, plane)))
-    init, step = make_hydrodynamic_integrator(fluid, kT=kT, dt=dt, fields=fields, slip=slip, noise=noise, tol=tol,
-                                              plane=plane)
+    params.update(v0=float(v0), omega=float(omega), slip={k: float(v) for k, v in (slip or {}).items()},
+                  noise=str(noise), tol=float(tol), plane=None if plane is None else list(map(float, plane)))
+    init, step = make_hydrodynamic_integrator(fluid, kT=kT, dt=dt, v0=v0, omega=omega, slip=slip, fields=fields,
+                                              noise=noise, tol=tol, plane=plane)
     return _run(init, step, params, positions=positions, orientations=orientations, realizations=realizations,
                 seed=seed, n_steps=n_steps, sample_every=sample_every, checkpoint=checkpoint,
                 checkpoint_every=checkpoint_every, resume=resume, first_realization=first_realization)

@@ -13,38 +13,24 @@ mobilities (walls): ``drift="analytic"`` takes a callable, ``drift="rfd"`` uses 
 ``(kT/delta) [mu(R + delta W/2) - mu(R - delta W/2)] . W`` (Delong, Usabiaga, Donev, JCP 143, 144107 (2015)),
 unbiased in the mean.
 
-Realizations get independent ``numpy.random.Generator`` streams spawned from one SeedSequence, so a
-realization's trajectory depends only on (seed, its index).
+Realizations get independent ``numpy.random.Generator`` streams spawned from one SeedSequence (held in
+``EnsembleState.rng`` as a list), so a realization's trajectory depends only on (seed, its index). The
+fields are evaluated at ``t = state.time`` of each step. Failures follow :mod:`.integrators`.
 """
 
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 
 from .. import _validate as _v
 from ..modes import SlipModes
 from .. import fields as _f
-from .integrators import SimulationError, _first_realization
+from .ideal import JUMP, NAN, OK
+from .integrators import (SLIP_MODES, EnsembleState, _check_common, _check_slip, _field_evaluator, _field_parts,
+                          _first_realization, _n_steps, _raise_failures)
 from .noise import make_noise, mobility_operator
 
-__all__ = ["HydroState", "make_hydrodynamic_integrator"]
-
-
-@dataclasses.dataclass
-class HydroState:
-    """positions, orientations ((M, N, 3) ndarray); rngs: one Generator per realization; step; dt."""
-
-    positions: np.ndarray
-    orientations: np.ndarray
-    rngs: list
-    step: int
-    dt: float
-
-    @property
-    def time(self) -> float:
-        return self.step * self.dt
+__all__ = ["make_hydrodynamic_integrator"]
 
 
 def _rotate(p, t):
@@ -57,30 +43,40 @@ def _rotate(p, t):
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, slip: dict | None = None,
+def make_hydrodynamic_integrator(geometry, *, kT: float, dt: float, v0: float = 0.0, omega: float = 0.0,
+                                 slip: dict | None = None, fields=None, max_jump: float | None = None,
                                  noise="cholesky", tol: float = 1e-3, plane=None, drift: str = "none",
-                                 divergence=None, rfd_delta: float = 1e-4, max_jump: float | None = None):
+                                 divergence=None, rfd_delta: float = 1e-4):
     """Factory ``init, step`` for Brownian dynamics with full hydrodynamic interactions.
 
     Args:
-        fluid: geometry with ``radius``, ``rigid_body_motion(pos, forces, torques, modes)``,
+        geometry: geometry with ``radius``, ``rigid_body_motion(pos, forces, torques, modes)``,
             ``mobility_matrix(pos)`` and ``apply_mobility(pos, forces, torques)`` (e.g. :class:`particles.Unbounded`).
         kT: thermal energy >= 0 [energy]; dt: time step > 0 [time].
-        fields: body forces/torques (:mod:`.forces`), evaluated per realization.
-        slip: uniaxial amplitudes for :meth:`particles.SlipModes.uniaxial` (``vs``, ``ws``, ``V2s``, ...).
+        v0: self-propulsion ``V^A = v0 p`` [length/time]; omega: self-rotation ``Omega^A = omega p`` [1/time]
+            (in a plane: ``omega n`` about the normal), both as slip modes (1s, 2a) whose flows reach the
+            neighbours.
+        slip: higher uniaxial amplitudes ``{"V2s", "V3t", "V3a", "V3s", "V4a"}`` [velocity]
+            (:meth:`particles.SlipModes.uniaxial`).
+        fields: body forces/torques (:mod:`particles.fields`), evaluated per realization at ``t = state.time``.
+        max_jump: largest displacement per step before the run stops (default: the radius).
         noise: ``"cholesky"``, ``"lanczos"`` (matrix-free, tolerance ``tol``) or a callable
             ``(positions, xi) -> mu^(1/2) xi`` (6N,) supplied with a custom mobility.
         plane: unit normal of the plane of motion (monolayer), or None for 3D.
         drift: ``"none"``, ``"analytic"`` (then ``divergence(positions) -> (6N,)`` gives ``div mu``) or
             ``"rfd"`` (random finite differences with step ``rfd_delta * radius``).
-        max_jump: largest displacement per step before the run stops (default: the radius).
+
+    Returns:
+        ``init(positions, orientations, *, realizations=None, seed=None, first=0) -> EnsembleState`` (``rng``:
+        one Generator per realization) and ``step(state, n_steps)``, which raises
+        :class:`~.integrators.SimulationError` (semantics of :mod:`.integrators`).
     """
-    kT = float(kT)
-    if not np.isfinite(kT) or kT < 0:
-        raise ValueError(f"kT must be finite and >= 0, got {kT!r}")
-    dt = _v.positive_scalar(dt, "dt")
+    fluid = geometry
     b = float(fluid.radius)
-    slip = dict(slip or {})
+    kT, dt, v0, omega, max_jump = _check_common(kT, dt, v0, omega, max_jump, b)
+    amplitudes = {k: v for k, v in _check_slip(slip, SLIP_MODES, "hydrodynamic").items() if v != 0}
+    if v0 != 0:
+        amplitudes["vs"] = v0
     if drift not in ("none", "analytic", "rfd"):
         raise ValueError(f"drift must be one of ['none', 'analytic', 'rfd'], got {drift!r}")
     if drift == "analytic" and not callable(divergence):
@@ -93,15 +89,20 @@ def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, sl
         sampler = make_noise(noise, kT=max(kT, 1e-300), dt=dt, tol=tol) if kT > 0 else None
     normal = None if plane is None else _v.array(plane, "plane", (3,))
     if normal is not None:
+        if np.linalg.norm(normal) == 0:
+            raise ValueError("plane must be a non-zero normal vector")
         normal = normal / np.linalg.norm(normal)
-    max_jump = b if max_jump is None else _v.positive_scalar(max_jump, "max_jump")
-    stiff = 0.0 if fields is None else float(fields.stiffness)
+    if omega != 0 and normal is None:
+        amplitudes["ws"] = omega
+    parts = _field_parts(fields)
+    stiff = sum(float(f.stiffness) for f in parts)
     if np.isfinite(stiff) and stiff * fluid.mu_t * dt >= 0.5:
         raise ValueError(f"dt = {dt:g} is too large for the fields: mu_T * stiffness * dt = "
                          f"{stiff * fluid.mu_t * dt:.3g} must be < 0.5 (dt < {0.5 / (stiff * fluid.mu_t):.3g})")
-    wca = [] if fields is None else [f for f in _f._parts(fields) if isinstance(f, _f.WCA)]
+    wca = [f for f in parts if isinstance(f, _f.WCA)]
+    evaluate = _field_evaluator(fields)
 
-    def init(positions, orientations, *, realizations: int | None = None, seed=None, first: int = 0) -> HydroState:
+    def init(positions, orientations, *, realizations: int | None = None, seed=None, first: int = 0) -> EnsembleState:
         """``first``: index of the first realization; realization ``m`` gets the Generator of child
         ``first + m`` of ``SeedSequence(seed)``, as in a run of more realizations with the same seed."""
         first = _first_realization(first)
@@ -125,19 +126,24 @@ def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, sl
             ss = np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key, pool_size=ss.pool_size,
                                         n_children_spawned=ss.n_children_spawned + first)
         rngs = [np.random.default_rng(s) for s in ss.spawn(pos.shape[0])]
-        return HydroState(pos, ori, rngs, 0, dt)
+        return EnsembleState(pos, ori, rngs, 0, dt)
 
-    def _velocity(pos, ori):
+    def _velocity(pos, ori, t):
         n = pos.shape[0]
         F = T = None
-        if fields is not None:
-            F, T = fields.forces_torques(pos, ori)
-        modes = SlipModes.uniaxial(ori, radius=b, **slip) if slip else None
+        if evaluate is not None:
+            F, T = evaluate(pos, ori, t)
+        modes = None
+        if amplitudes:
+            modes = SlipModes.uniaxial(ori, radius=b, **amplitudes)
+        if omega != 0 and normal is not None:  # chiral: Omega^A = omega n, i.e. V^(2a) = -b omega n
+            modes = modes if modes is not None else SlipModes(n=n)
+            modes._c["2a"] = np.broadcast_to(-b * omega * normal, (n, 3)).copy()
         V, W = fluid.rigid_body_motion(pos, forces=F, torques=T, modes=modes)
         return np.concatenate([V.ravel(), W.ravel()]), n
 
-    def _one_step(pos, ori, rng):
-        u, n = _velocity(pos, ori)
+    def _one_step(pos, ori, rng, t):
+        u, n = _velocity(pos, ori, t)
         dx = u * dt
         if kT > 0:
             xi = rng.standard_normal(6 * n)
@@ -167,25 +173,33 @@ def make_hydrodynamic_integrator(fluid, *, kT: float, dt: float, fields=None, sl
             dth = np.outer(dth @ normal, normal)
         return dr, dth
 
-    def step(state: HydroState, n_steps: int) -> HydroState:
-        """Advance all realizations by ``n_steps``; on failure nothing of the failing step is applied."""
-        for _ in range(int(n_steps)):
-            moves = []
-            for m in range(state.positions.shape[0]):
-                dr, dth = _one_step(state.positions[m], state.orientations[m], state.rngs[m])
+    def step(state: EnsembleState, n_steps: int) -> EnsembleState:
+        """Advance all realizations by ``n_steps``; a failing realization keeps its state from before its
+        failing step and stops, the others complete the chunk (:mod:`.integrators`)."""
+        n_steps = _n_steps(n_steps)
+        start = state.step
+        m_tot = state.positions.shape[0]
+        status = np.zeros(m_tot, np.int64)
+        fail_step = np.full(m_tot, -1, np.int64)
+        fail_particle = np.full(m_tot, -1, np.int64)
+        for k in range(n_steps):
+            t = (start + k) * dt
+            for m in range(m_tot):
+                if status[m] != OK:
+                    continue
+                dr, dth = _one_step(state.positions[m], state.orientations[m], state.rng[m], t)
                 jump = np.linalg.norm(dr, axis=1)
                 bad = np.flatnonzero(~(jump <= max_jump))
                 if len(bad):
                     i = int(bad[0])
-                    what = "NaN in the displacement" if not np.isfinite(jump[i]) else \
-                        f"displacement {jump[i]:.3g} larger than max_jump = {max_jump:g}"
-                    raise SimulationError(f"{what} at step {state.step}, particle {i}, realization {m}; "
-                                          "reduce dt or check the forces", state)
-                moves.append((dr, dth))
-            for m, (dr, dth) in enumerate(moves):
+                    status[m] = JUMP if np.isfinite(jump[i]) else NAN
+                    fail_step[m], fail_particle[m] = k, i
+                    continue
                 state.positions[m] += dr
                 state.orientations[m] = _rotate(state.orientations[m], dth)
-            state.step += 1
-        return state
+            if np.all(status != OK):
+                break
+        return _raise_failures(state, n_steps, start, status, fail_step, fail_particle, max_jump,
+                               "reduce dt or check the forces")
 
     return init, step

@@ -5,17 +5,23 @@ Euler-Maruyama for positions and an exact rotation of p by the rotation vector
 ``Omega dt + sqrt(2 kT mu_R dt) zeta`` (Rodrigues), so ``|p| = 1`` always and the Ito drift on the
 sphere comes out right:
 
-``R(t+dt) = R + (V^A + mu_T F) dt + sqrt(2 kT mu_T dt) xi``,  ``V^A = vs p``,  ``Omega = ws p + mu_R T``.
+``R(t+dt) = R + (V^A + mu_T F) dt + sqrt(2 kT mu_T dt) xi``,  ``V^A = v0 p``,  ``Omega = omega p + mu_R T``.
 
 In a plane with unit normal ``n`` (monolayers: ``n = z``; vertical 2D sedimentation: ``n = y``)
-translation noise is projected on the plane and rotations are about ``n`` only.
-Supported fields: HarmonicTraps, ConstantForce/Gravity, ConstantTorque, BottomHeavy, HarmonicWall.
+translation noise is projected on the plane and rotations are about ``n`` only, at the rate
+``omega + mu_R T.n`` (+ noise): ``omega`` is then the self-rotation rate about ``n`` (chiral ABPs).
+Built-in fields (:func:`run_ideal`): HarmonicTraps, ConstantForce/Gravity, ConstantTorque, BottomHeavy,
+HarmonicWall; :func:`run_ideal_external` takes the forces and torques per particle from arrays (one step:
+the generic path of any one-body field). Both share the update :func:`_displacement`.
+A failing realization keeps the state it had before its failing step (the step is computed into a
+buffer and applied only when every particle passed the checks).
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import prange
 
 from .._jit import jit
@@ -47,12 +53,37 @@ def _rotate(px, py, pz, tx, ty, tz):
     return qx * g, qy * g, qz * g
 
 
-@jit(parallel=True)
-def run_ideal(pos, ori, rng, nsteps, dt, mu_t, mu_r, kT, vs, ws, trap_k, centres, force, torque, T0, wall_k,
-              wall_h, plane, planar, max_jump, status, fail_step, fail_particle):
-    """Advance pos, ori (M, N, 3) in place by nsteps. rng (M, 4) uint64 streams, one per realization.
+@jit(inline="always")
+def _displacement(s, px, py, pz, fx, fy, fz, tqx, tqy, tqz, dt, mu_t, mu_r, v0, omega, st, sr, nx, ny, nz, planar):
+    """Displacement (dx, dy, dz) and rotation vector (tx, ty, tz) of one particle in one step (module
+    docstring); draws 3 + (1 in a plane, else 3) normals from the stream ``s``."""
+    g1, g2, g3 = normal(s), normal(s), normal(s)
+    dx = (v0 * px + mu_t * fx) * dt + st * g1
+    dy = (v0 * py + mu_t * fy) * dt + st * g2
+    dz = (v0 * pz + mu_t * fz) * dt + st * g3
+    if planar:
+        # confined to the plane: remove the normal displacement; rotate about n only
+        dn = dx * nx + dy * ny + dz * nz
+        dx -= dn * nx
+        dy -= dn * ny
+        dz -= dn * nz
+        w = (omega + mu_r * (tqx * nx + tqy * ny + tqz * nz)) * dt + sr * normal(s)
+        tx, ty, tz = w * nx, w * ny, w * nz
+    else:
+        tx = (omega * px + mu_r * tqx) * dt + sr * normal(s)
+        ty = (omega * py + mu_r * tqy) * dt + sr * normal(s)
+        tz = (omega * pz + mu_r * tqz) * dt + sr * normal(s)
+    return dx, dy, dz, tx, ty, tz
 
-    Stops a realization at the first NaN or displacement larger than max_jump and records it.
+
+@jit(parallel=True)
+def run_ideal(pos, ori, rng, nsteps, dt, mu_t, mu_r, kT, v0, omega, trap_k, centres, force, torque, T0, wall_k,
+              wall_h, plane, planar, max_jump, status, fail_step, fail_particle):
+    """Advance pos, ori (M, N, 3) in place by nsteps with the built-in fields. rng (M, 4) uint64 streams,
+    one per realization.
+
+    Stops a realization at the first NaN or displacement larger than max_jump and records it; nothing of
+    that step is applied to it.
     """
     m_tot, n = pos.shape[0], pos.shape[1]
     st = math.sqrt(2.0 * kT * mu_t * dt)
@@ -62,6 +93,7 @@ def run_ideal(pos, ori, rng, nsteps, dt, mu_t, mu_r, kT, vs, ws, trap_k, centres
         s = rng[m]
         if status[m] != OK:
             continue
+        buf = np.empty((n, 6))
         for step in range(nsteps):
             for i in range(n):
                 x, y, z = pos[m, i, 0], pos[m, i, 1], pos[m, i, 2]
@@ -74,34 +106,60 @@ def run_ideal(pos, ori, rng, nsteps, dt, mu_t, mu_r, kT, vs, ws, trap_k, centres
                 tqx = torque[0] + T0 * py
                 tqy = torque[1] - T0 * px
                 tqz = torque[2]
-                g1, g2, g3 = normal(s), normal(s), normal(s)
-                dx = (vs * px + mu_t * fx) * dt + st * g1
-                dy = (vs * py + mu_t * fy) * dt + st * g2
-                dz = (vs * pz + mu_t * fz) * dt + st * g3
-                if planar:
-                    # confined to the plane: remove the normal displacement; rotate about n only
-                    dn = dx * nx + dy * ny + dz * nz
-                    dx -= dn * nx
-                    dy -= dn * ny
-                    dz -= dn * nz
-                    w = (ws * (px * nx + py * ny + pz * nz) + mu_r * (tqx * nx + tqy * ny + tqz * nz)) * dt + sr * normal(s)
-                    tx, ty, tz = w * nx, w * ny, w * nz
-                else:
-                    tx = (ws * px + mu_r * tqx) * dt + sr * normal(s)
-                    ty = (ws * py + mu_r * tqy) * dt + sr * normal(s)
-                    tz = (ws * pz + mu_r * tqz) * dt + sr * normal(s)
+                dx, dy, dz, tx, ty, tz = _displacement(s, px, py, pz, fx, fy, fz, tqx, tqy, tqz, dt, mu_t, mu_r, v0,
+                                                       omega, st, sr, nx, ny, nz, planar)
                 jump = dx * dx + dy * dy + dz * dz
                 if not (jump <= max_jump * max_jump):
                     status[m] = NAN if jump != jump else JUMP
                     fail_step[m] = step
                     fail_particle[m] = i
                     break
-                pos[m, i, 0] = x + dx
-                pos[m, i, 1] = y + dy
-                pos[m, i, 2] = z + dz
-                px, py, pz = _rotate(px, py, pz, tx, ty, tz)
-                ori[m, i, 0] = px
-                ori[m, i, 1] = py
-                ori[m, i, 2] = pz
+                buf[i, 0] = x + dx
+                buf[i, 1] = y + dy
+                buf[i, 2] = z + dz
+                buf[i, 3], buf[i, 4], buf[i, 5] = _rotate(px, py, pz, tx, ty, tz)
             if status[m] != OK:
                 break
+            for i in range(n):
+                for a in range(3):
+                    pos[m, i, a] = buf[i, a]
+                    ori[m, i, a] = buf[i, 3 + a]
+
+
+@jit(parallel=True)
+def run_ideal_external(pos, ori, rng, dt, mu_t, mu_r, kT, v0, omega, forces, torques, plane, planar, max_jump,
+                       status, fail_particle):
+    """One step of pos, ori (M, N, 3) in place with given forces and torques (M, N, 3) (the generic path of
+    any one-body field: evaluated with numpy before the call). The same random streams and arithmetic as
+    :func:`run_ideal`; realizations with ``status != OK`` are skipped, a failing one keeps its state and
+    records its status and particle."""
+    m_tot, n = pos.shape[0], pos.shape[1]
+    st = math.sqrt(2.0 * kT * mu_t * dt)
+    sr = math.sqrt(2.0 * kT * mu_r * dt)
+    nx, ny, nz = plane[0], plane[1], plane[2]
+    for m in prange(m_tot):
+        s = rng[m]
+        if status[m] != OK:
+            continue
+        buf = np.empty((n, 6))
+        for i in range(n):
+            x, y, z = pos[m, i, 0], pos[m, i, 1], pos[m, i, 2]
+            px, py, pz = ori[m, i, 0], ori[m, i, 1], ori[m, i, 2]
+            dx, dy, dz, tx, ty, tz = _displacement(s, px, py, pz, forces[m, i, 0], forces[m, i, 1], forces[m, i, 2],
+                                                   torques[m, i, 0], torques[m, i, 1], torques[m, i, 2], dt, mu_t,
+                                                   mu_r, v0, omega, st, sr, nx, ny, nz, planar)
+            jump = dx * dx + dy * dy + dz * dz
+            if not (jump <= max_jump * max_jump):
+                status[m] = NAN if jump != jump else JUMP
+                fail_particle[m] = i
+                break
+            buf[i, 0] = x + dx
+            buf[i, 1] = y + dy
+            buf[i, 2] = z + dz
+            buf[i, 3], buf[i, 4], buf[i, 5] = _rotate(px, py, pz, tx, ty, tz)
+        if status[m] != OK:
+            continue
+        for i in range(n):
+            for a in range(3):
+                pos[m, i, a] = buf[i, a]
+                ori[m, i, a] = buf[i, 3 + a]

@@ -8,7 +8,7 @@ Spheres move in the plane z = 0 (x, y) and turn about z (theta, ``p = (cos theta
 
 ``X(t+dt) = X + [M.(F, T) + V^A] dt + kT div_2D(M) dt + sqrt(2 kT dt) L xi``,  ``L L^T = M`` (Cholesky),
 
-with ``V^A = vs p`` and the in-plane Ito drift of :mod:`.drift` (the 3D RPY tensor is divergence-free, its
+with ``V^A = v0 p``, ``Omega^A = omega z`` (self-rotation about the normal) and the in-plane Ito drift of :mod:`.drift` (the 3D RPY tensor is divergence-free, its
 in-plane block is not). Forces: a harmonic trap ``-k (R - R_0)`` and a constant force; torques: constant.
 Random streams: xoshiro256** per realization from ``(seed, index)`` (:mod:`.rng`), as the ideal path.
 """
@@ -22,7 +22,9 @@ from numba import prange
 
 from .. import _validate as _v
 from .._jit import jit
-from .integrators import EnsembleState, SimulationError, _first_realization
+from .. import fields as _f
+from .integrators import (EnsembleState, _check_common, _check_slip, _field_parts, _first_realization, _n_steps,
+                          _raise_failures)
 from .rng import normal, stream_states
 
 __all__ = ["make_monolayer_integrator", "monolayer_mobility"]
@@ -30,61 +32,20 @@ __all__ = ["make_monolayer_integrator", "monolayer_mobility"]
 OK, NAN, JUMP = 0, 1, 2
 
 
-@jit(inline="always")
-def _pair(r, b, eta):
-    """RPY pair functions at distance r: (a, c) of mu^TT, m of mu^RT, a_R of mu^RR_zz, drift magnitude."""
-    if r >= 2 * b:
-        a = (1 / r + 2 * b * b / (3 * r**3)) / (8 * math.pi * eta)
-        c = (1 / r - 2 * b * b / r**3) / (8 * math.pi * eta)
-        m = 1 / (8 * math.pi * eta * r * r)
-        ar = -1 / (16 * math.pi * eta * r**3)
-        d = (1 / (r * r) - 2 * b * b / r**4) / (8 * math.pi * eta)
-    else:
-        a = (1 - 9 * r / (32 * b)) / (6 * math.pi * eta * b)
-        c = (3 * r / (32 * b)) / (6 * math.pi * eta * b)
-        m = (r / b - 3 * r * r / (8 * b * b)) / (16 * math.pi * eta * b * b)
-        ar = (1 - 27 * r / (32 * b) + 5 * r**3 / (64 * b**3)) / (8 * math.pi * eta * b**3)
-        d = 1 / (64 * math.pi * eta * b * b)
-    return a, c, m, ar, d
-
-
-@jit
-def monolayer_mobility(xy, b, eta, out, drift):
-    """Fill ``out`` (3N, 3N) with the mobility on (x_1, y_1, ..., x_N, y_N, theta_1..theta_N) and ``drift`` (2N,)
-    with ``div_2D`` of its translational part; ``xy`` (N, 2)."""
-    n = xy.shape[0]
-    mu_t = 1 / (6 * math.pi * eta * b)
-    mu_r = 1 / (8 * math.pi * eta * b**3)
-    out[:, :] = 0.0
-    drift[:] = 0.0
-    for i in range(n):
-        out[2 * i, 2 * i] = mu_t
-        out[2 * i + 1, 2 * i + 1] = mu_t
-        out[2 * n + i, 2 * n + i] = mu_r
-        for j in range(n):
-            if j == i:
-                continue
-            dx, dy = xy[i, 0] - xy[j, 0], xy[i, 1] - xy[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            nx, ny = dx / r, dy / r
-            a, c, m, ar, d = _pair(r, b, eta)
-            out[2 * i, 2 * j] = a + c * nx * nx
-            out[2 * i, 2 * j + 1] = c * nx * ny
-            out[2 * i + 1, 2 * j] = c * nx * ny
-            out[2 * i + 1, 2 * j + 1] = a + c * ny * ny
-            # Omega_z,i = -m (n x F_j)_z = -m (nx Fy - ny Fx); V_i = -m (n x T_j z) = m T (-ny, nx)
-            out[2 * n + i, 2 * j] = m * ny
-            out[2 * n + i, 2 * j + 1] = -m * nx
-            out[2 * i, 2 * n + j] = -m * ny
-            out[2 * i + 1, 2 * n + j] = m * nx
-            out[2 * n + i, 2 * n + j] = ar
-            drift[2 * i] += d * nx
-            drift[2 * i + 1] += d * ny
+def monolayer_mobility(fluid, xy, out, drift):
+    """Fill ``out`` (3N, 3N) with the mobility of ``fluid`` on (x_1, y_1, ..., x_N, y_N, theta_1..theta_N) and
+    ``drift`` (2N,) with ``div_2D`` of its translational part; ``xy`` (N, 2) C-contiguous. The compiled kernel
+    ``fluid.kernels.inplane_mobility`` (for the unbounded fluid: :func:`particles._unbounded_kernels.inplane_mobility`)."""
+    k = fluid.kernels
+    k.inplane_mobility(xy, k.params, out, drift)
 
 
 @jit(parallel=True)
-def _run(pos, ori, rng, nsteps, dt, b, eta, kT, vs, trap_k, centre, force, torque, with_drift, max_jump, status,
-         fail_step, fail_particle):
+def _run(pos, ori, rng, nsteps, dt, params, mobility, kT, vs, omega, trap_k, centre, force, torque, with_drift,
+         max_jump, status, fail_step, fail_particle):
+    """The compiled loop; ``mobility(xy, params, out, drift)`` is the geometry's in-plane kernel
+    (``geometry.kernels.inplane_mobility``), a jitted function passed as an argument (one specialisation per
+    kernel, kept in numba's cache: :func:`particles._jit.kernel`)."""
     m_tot, n = pos.shape[0], pos.shape[1]
     amp = math.sqrt(2 * kT * dt)
     for mm in prange(m_tot):
@@ -101,7 +62,7 @@ def _run(pos, ori, rng, nsteps, dt, b, eta, kT, vs, trap_k, centre, force, torqu
             xy[i, 0], xy[i, 1] = pos[mm, i, 0], pos[mm, i, 1]
             th[i] = math.atan2(ori[mm, i, 1], ori[mm, i, 0])
         for step in range(nsteps):
-            monolayer_mobility(xy, b, eta, mob, drift)
+            mobility(xy, params, mob, drift)
             for i in range(n):
                 gen[2 * i] = force[0] - trap_k * (xy[i, 0] - centre[0])
                 gen[2 * i + 1] = force[1] - trap_k * (xy[i, 1] - centre[1])
@@ -129,7 +90,7 @@ def _run(pos, ori, rng, nsteps, dt, b, eta, kT, vs, trap_k, centre, force, torqu
                     bad = True
                     break
                 gen[2 * i], gen[2 * i + 1] = dx, dy  # the forces are no longer needed: reuse as move buffer
-                gen[2 * n + i] = vel[2 * n + i] * dt + amp * noise[2 * n + i]
+                gen[2 * n + i] = (vel[2 * n + i] + omega) * dt + amp * noise[2 * n + i]
             if bad:  # nothing of the failing step is applied
                 break
             for i in range(n):
@@ -141,36 +102,65 @@ def _run(pos, ori, rng, nsteps, dt, b, eta, kT, vs, trap_k, centre, force, torqu
             ori[mm, i, 0], ori[mm, i, 1], ori[mm, i, 2] = math.cos(th[i]), math.sin(th[i]), 0.0
 
 
-def make_monolayer_integrator(fluid, *, kT: float, dt: float, vs: float = 0.0, trap_stiffness: float = 0.0,
-                              trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, drift: bool = True,
-                              max_jump: float | None = None):
+def _monolayer_fields(fields):
+    """(trap_k, centre (2,), force (2,), torque T_z) of the fields the compiled monolayer carries."""
+    supported = ("HarmonicTraps with one centre, ConstantForce (in-plane) and ConstantTorque (about z), all static; "
+                 "the monolayer's plane is z = 0")
+    trap_k, centre, force, torque = 0.0, np.zeros(2), np.zeros(2), 0.0
+    traps = 0
+    for f in _field_parts(fields):
+        if getattr(f, "time_dependent", False):
+            raise ValueError(f"fields: the monolayer integrator carries static fields only, got the time-dependent "
+                             f"{type(f).__name__}; supported: {supported}")
+        if type(f) is _f.HarmonicTraps:
+            c = np.atleast_2d(f.centres)
+            if c.shape[0] != 1 or traps:
+                raise ValueError(f"fields: the monolayer integrator carries one trap centre, got {c.shape[0] + traps}; "
+                                 f"supported: {supported}")
+            if c[0, 2] != 0:
+                raise ValueError(f"fields: the trap centre must lie in the plane z = 0, got {c[0].tolist()}")
+            traps += 1
+            trap_k, centre = float(f.k), c[0, :2].astype(float).copy()
+        elif isinstance(f, _f.ConstantForce) and type(f) in (_f.ConstantForce, _f.Gravity):
+            if f.force[2] != 0:
+                raise ValueError(f"fields: a force on the monolayer must lie in the plane z = 0, got {f.force.tolist()}; "
+                                 f"supported: {supported}")
+            force = force + f.force[:2]
+        elif type(f) is _f.ConstantTorque:
+            if f.torque[0] != 0 or f.torque[1] != 0:
+                raise ValueError(f"fields: a torque on the monolayer must be about z, got {f.torque.tolist()}; "
+                                 f"supported: {supported}")
+            torque += float(f.torque[2])
+        else:
+            raise ValueError(f"fields: {type(f).__name__} is not carried by the monolayer integrator; supported: "
+                             f"{supported}")
+    return trap_k, centre, force, torque
+
+
+def make_monolayer_integrator(geometry, *, kT: float, dt: float, v0: float = 0.0, omega: float = 0.0, slip=None,
+                              fields=None, max_jump: float | None = None, drift: bool = True):
     """Factory ``init, step`` for the compiled monolayer with hydrodynamic interactions (module docstring).
 
     Args:
-        fluid: :class:`particles.Unbounded` (``radius``, ``viscosity``). kT >= 0; dt > 0.
-        vs: self-propulsion speed along p. trap_stiffness k >= 0 about ``trap_centre`` (x, y);
-        force (F_x, F_y) and torque T_z: constant. drift: include ``kT div_2D(M)`` (switch off only to show
-        that it is needed). max_jump: largest displacement per step (default: the radius).
+        geometry: :class:`particles.Unbounded` (``radius``, ``viscosity``). kT >= 0 [energy]; dt > 0 [time].
+        v0: self-propulsion speed along p [length/time]. omega: self-rotation rate about z [1/time]
+            (``Omega^A = omega z``, added to the angular velocity, not a torque).
+        slip: refused unless empty (no slip modes beyond v0 in this kernel).
+        fields: HarmonicTraps with one centre in z = 0 (stiffness k), ConstantForce (F_x, F_y, 0) and
+            ConstantTorque (0, 0, T_z), static; others raise ValueError.
+        max_jump: largest displacement per step (default: the radius).
+        drift: include ``kT div_2D(M)`` (switch off only to show that it is needed).
 
     ``init(positions (N, 3) or (M, N, 3) with z = 0, orientations in the plane, *, realizations, seed, first=0)``;
-    ``step(state, n_steps)`` advances in place; raises :class:`SimulationError` at a NaN or an over-large step.
+    ``step(state, n_steps)`` advances in place; raises :class:`~.integrators.SimulationError` at a NaN or an
+    over-large step (semantics of :mod:`.integrators`).
     """
-    kT = float(kT)
-    if not np.isfinite(kT) or kT < 0:
-        raise ValueError(f"kT must be finite and >= 0, got {kT!r}")
-    dt = _v.positive_scalar(dt, "dt")
-    if not (np.isfinite(trap_stiffness) and trap_stiffness >= 0):
-        raise ValueError(f"trap_stiffness must be >= 0, got {trap_stiffness!r}")
-    b, eta = float(fluid.radius), float(fluid.viscosity)
-    centre = np.asarray(trap_centre, float)
-    f0 = np.asarray(force, float)
-    if centre.shape != (2,) or f0.shape != (2,) or not (np.all(np.isfinite(centre)) and np.all(np.isfinite(f0))):
-        raise ValueError("trap_centre and force must be finite 2-vectors (x, y)")
-    if not np.isfinite(vs) or not np.isfinite(torque):
-        raise ValueError("vs and torque must be finite")
-    if trap_stiffness * dt / (6 * np.pi * eta * b) > 0.5:
+    b, eta = float(geometry.radius), float(geometry.viscosity)
+    kT, dt, v0, omega, max_jump = _check_common(kT, dt, v0, omega, max_jump, b)
+    _check_slip(slip, (), "monolayer")
+    trap_stiffness, centre, f0, torque = _monolayer_fields(fields)
+    if trap_stiffness * dt * geometry.mu_t > 0.5:
         raise ValueError(f"dt = {dt:g} is too large for the trap: mu_T k dt must be <= 0.5")
-    max_jump = float(b if max_jump is None else _v.positive_scalar(max_jump, "max_jump"))
 
     def init(positions, orientations, *, realizations: int | None = None, seed=None, first: int = 0):
         first = _first_realization(first)
@@ -193,20 +183,15 @@ def make_monolayer_integrator(fluid, *, kT: float, dt: float, vs: float = 0.0, t
         return EnsembleState(pos.copy(), ori / norm[..., None], stream_states(seed, pos.shape[0], first), 0, dt)
 
     def step(state: EnsembleState, n_steps: int) -> EnsembleState:
-        n_steps = int(n_steps)
+        n_steps = _n_steps(n_steps)
         m = state.positions.shape[0]
+        start = state.step
         status = np.zeros(m, np.int64)
-        fail_step = np.zeros(m, np.int64)
-        fail_particle = np.zeros(m, np.int64)
-        _run(state.positions, state.orientations, state.rng, n_steps, dt, b, eta, kT, float(vs), float(trap_stiffness),
-             centre, f0, float(torque), bool(drift), max_jump, status, fail_step, fail_particle)
-        bad = np.flatnonzero(status != OK)
-        if len(bad):
-            k = int(bad[0])
-            what = "NaN in the displacement" if status[k] == NAN else f"displacement larger than max_jump = {max_jump:g}"
-            raise SimulationError(f"{what} in realization {k} at step {state.step + int(fail_step[k])}, particle "
-                                  f"{int(fail_particle[k])}; reduce dt", state)
-        state.step += n_steps
-        return state
+        fail_step = np.full(m, -1, np.int64)
+        fail_particle = np.full(m, -1, np.int64)
+        _run(state.positions, state.orientations, state.rng, n_steps, dt, geometry.kernels.params,
+             geometry.kernels.inplane_mobility, kT, v0, omega, trap_stiffness,
+             centre, f0, torque, bool(drift), max_jump, status, fail_step, fail_particle)
+        return _raise_failures(state, n_steps, start, status, fail_step, fail_particle, max_jump, "reduce dt")
 
     return init, step

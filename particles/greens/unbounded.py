@@ -41,8 +41,11 @@ __all__ = [
     "mu_tr",
     "mu_rt",
     "mu_rr",
+    "inplane_drift",
     "propulsion_t",
     "propulsion_r",
+    "rpy_fourier",
+    "rpy_fourier_monolayer",
 ]
 
 
@@ -198,6 +201,15 @@ def mu_rr(x, b, eta, regularize: bool = True):
     return np.where(far, a_far, a_near) * np.eye(3) + np.where(far, c_far, c_near) * nn
 
 
+def inplane_drift(r, b, eta):
+    """Magnitude ``m(r)`` of the in-plane divergence of the RPY pair mobility of spheres in one plane:
+    ``sum_beta d_{R_2, beta} mu^TT_{alpha beta}(R_1 - R_2) = m(r) n_alpha`` (alpha, beta in the plane,
+    ``n = (R_1 - R_2)/r``), ``m = (1/r^2 - 2 b^2/r^4)/(8 pi eta)`` for r >= 2b and ``1/(64 pi eta b^2)`` for the
+    overlap form (r < 2b); r (...) the in-plane distance [length], m [1/(viscosity length^2)]."""
+    r = np.asarray(r, float)
+    return np.where(r >= 2 * b, (1 / r**2 - 2 * b**2 / r**4) / (8 * np.pi * eta), 1 / (64 * np.pi * eta * b**2))
+
+
 # ------------------------------------------------------------------------ propulsion (Faxen of flows)
 def propulsion_t(mode: str, x, tensor, b):
     """``pi^(T, l sigma)_ij . V_j^(l sigma)`` (..., 3): velocity of free sphere i, ``x = R_i - R_j``.
@@ -238,3 +250,50 @@ def propulsion_r(mode: str, x, tensor, b):
         _, grad, _ = _psi3(x, tensor)
         return -(b**4 / 120) * grad
     raise ValueError(f"no propulsion for mode {mode!r}; valid: ['2s', '3t', '3a', '3s', '4a']")
+
+
+# ------------------------------------------------------------------ Fourier forms (periodic boxes)
+def rpy_fourier_monolayer(q, b, eta, nodes: int = 400):
+    """Quasi-2D Fourier kernels of spheres in the plane z = 0 of an unbounded fluid, periodic in x, y:
+    ``(M_TT (..., 2, 2), M_RT,z (..., 2))`` at in-plane wave vectors ``q`` (..., 3) (``q_z`` ignored), the
+    ``k_z`` integrals ``(1/2 pi) Int dk_z`` of the 3D transforms at ``k = (q, k_z)``: RPY
+    ``sinc(kb)^2 (I - kk/k^2)/(eta k^2)`` and ``Omega_z = (i/2) sinc(kb) j(kb) (k x F)_z/(eta k^2)``,
+    ``j(x) = 3 (sin x - x cos x)/x^3`` (rotational Faxen average over the receiving sphere). Gauss-Legendre in
+    ``t`` with ``k_z = |q| sinh t``; zero at q = 0 (zero mean flow). For ``b -> 0``:
+    ``M_TT = (2 I - q q/q^2)/(4 eta q)``, ``M_RT,z = (i/2) (q x .)_z/(2 eta q)``."""
+    q = np.asarray(q, float)[..., :2]
+    qq = np.sqrt((q**2).sum(-1))
+    t, w = np.polynomial.legendre.leggauss(nodes)
+    t, w = 40.0 * t, 40.0 * w  # |t| < 40: the integrand falls as 1/cosh t
+    tt = np.zeros(q.shape[:-1] + (2, 2))
+    rt = np.zeros(q.shape[:-1] + (2,), complex)
+    safe = np.where(qq > 0, qq, 1.0)
+    for tk, wk in zip(t, w):
+        kz = safe * np.sinh(tk)
+        jac = safe * np.cosh(tk) * wk / (2 * np.pi)
+        k2 = safe**2 + kz**2
+        kk = np.sqrt(k2)
+        x = kk * b
+        sinc = np.sin(x) / x
+        with np.errstate(invalid="ignore", divide="ignore"):
+            jr = np.where(x > 1e-4, 3 * (np.sin(x) - x * np.cos(x)) / x**3, 1 - x**2 / 10)
+        base = jac / (eta * k2)
+        proj = np.eye(2) - q[..., :, None] * q[..., None, :] / k2[..., None, None]
+        tt += (sinc**2 * base)[..., None, None] * proj
+        rt += (0.5j * sinc * jr * base)[..., None] * np.stack([-q[..., 1], q[..., 0]], -1)
+    tt = np.where((qq > 0)[..., None, None], tt, 0.0)
+    rt = np.where((qq > 0)[..., None], rt, 0.0)
+    return tt, rt
+
+
+def rpy_fourier(k, b, eta):
+    """Fourier transform of the RPY tensor with its overlap form, ``(sin kb/kb)^2 (I - k k/k^2)/(eta k^2)``
+    (..., 3, 3); 0 at k = 0 (zero mean flow). Transverse: ``k . M^(k) = 0`` exactly."""
+    k = np.asarray(k, float)
+    k2 = np.einsum("...a,...a->...", k, k)
+    kk = np.sqrt(k2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(kk > 0, np.sin(kk * b) / (kk * b), 1.0)
+        proj = np.eye(3) - k[..., :, None] * k[..., None, :] / np.where(k2 > 0, k2, 1.0)[..., None, None]
+        m = (s**2 / np.where(k2 > 0, eta * k2, np.inf))[..., None, None] * proj
+    return np.where((k2 > 0)[..., None, None], m, 0.0)

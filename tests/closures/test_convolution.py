@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from closures.convolution import Convolution, direct_sum, fft_floor, offsets
-from closures.pair import rpy_fourier
+from particles.greens.unbounded import rpy_fourier
 from particles.greens import unbounded as gu
 
 B, ETA = 1.0, 1 / (6 * np.pi)
@@ -104,7 +104,7 @@ def test_fft_floor_is_positive():
 
 def test_monolayer_fourier_kernel_point_limit():
     """b -> 0: the k_z integrals have closed forms (2 I - qq/q^2)/(4 eta q) and (i/2)(q x .)_z/(2 eta q)."""
-    from closures.pair import rpy_fourier_monolayer
+    from particles.greens.unbounded import rpy_fourier_monolayer
 
     q = np.random.default_rng(5).normal(size=(40, 3))
     tt, rt = rpy_fourier_monolayer(q, 1e-12, ETA)
@@ -125,7 +125,8 @@ def test_periodic_monolayer_single_mode():
     """MonolayerPair on a periodic grid: a force density F rho0 cos(q.x) gives U = Re(M_TT(q)) F rho0 cos(q.x)
     (M_TT real), and W_z = -Im(M_RT(q) . F) rho0 sin(q.x), exactly."""
     import particles
-    from closures.pair import MonolayerPair, rpy_fourier_monolayer
+    from closures.pair import MonolayerPair
+    from particles.greens.unbounded import rpy_fourier_monolayer
     from smolu.models.abp2d import make_grid
 
     fluid = particles.Unbounded(radius=B, viscosity=ETA)

@@ -6,6 +6,7 @@ import pytest
 import particles
 from closures.testing import evaluate_closures, measure, pair_velocities
 from particles.brownian.monolayer import make_monolayer_integrator
+from particles.fields import HarmonicTraps
 from smolu.models.abp2d import make_grid
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
@@ -23,7 +24,7 @@ def test_pair_velocities_are_the_hydrodynamic_part_of_one_step():
     """kT = 0: U_i equals (displacement of one deterministic monolayer step)/dt minus the self term."""
     pos, ori = _independent(3, 4, 2.0)
     k, dt = 0.5, 1e-4
-    init, step = make_monolayer_integrator(FLUID, kT=0.0, dt=dt, trap_stiffness=k)
+    init, step = make_monolayer_integrator(FLUID, kT=0.0, dt=dt, fields=HarmonicTraps(k))
     st = step(init(pos, ori, seed=0), 1)
     u = pair_velocities(FLUID, pos, kT=0.0, forces=-k * pos[..., :2])
     want = (st.positions - pos)[..., :2] / dt - FLUID.mu_t * (-k * pos[..., :2])

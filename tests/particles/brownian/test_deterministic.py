@@ -13,7 +13,7 @@ FLUID = particles.Unbounded(radius=1.0, viscosity=1 / 6)
 def test_single_swimmer_settles_at_R_star():
     k, vs = 2.0, 0.5
     p0 = np.array([[0.48, 0.6, 0.64]])
-    tr = integrate_deterministic(FLUID, np.zeros((1, 3)), p0, (0, 60), fields=F.HarmonicTraps(k), slip=dict(vs=vs))
+    tr = integrate_deterministic(FLUID, np.zeros((1, 3)), p0, (0, 60), fields=F.HarmonicTraps(k), v0=vs)
     r_star = 6 * np.pi * FLUID.viscosity * FLUID.radius * vs / k
     np.testing.assert_allclose(tr.positions[-1, 0], r_star * p0[0], rtol=1e-6)
 
@@ -25,7 +25,7 @@ def test_collinear_traps_facing_along_the_line_reach_a_stationary_state():
     traps = F.HarmonicTraps.line(k, 3, spacing=8.0)
     p0 = np.tile([1.0, 0.0, 0.0], (3, 1))
     tr = integrate_deterministic(FLUID, traps.centres.copy(), p0, (0, 200), fields=traps,
-                                 slip=dict(vs=vs, V2s=0.3, V3t=0.5), t_eval=[150, 200])
+                                 v0=vs, slip=dict(V2s=0.3, V3t=0.5), t_eval=[150, 200])
     np.testing.assert_allclose(tr.positions[-1], tr.positions[-2], atol=1e-7)  # at rest
     np.testing.assert_allclose(tr.orientations[-1], p0, atol=1e-10)  # still along the line
     from particles import SlipModes

@@ -6,7 +6,7 @@ from scipy.integrate import quad
 
 import particles
 from particles.brownian.dipoles import make_fixed_orientation_integrator, slip_pair_velocity, translational_mobility
-from particles.fields import SphericalConfinement
+from particles.fields import Gravity, SphericalConfinement
 from particles.greens import unbounded as gu
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (6 * np.pi))  # mu_T = 1
@@ -26,12 +26,12 @@ def test_kernels_equal_the_particle_core():
     pos = _spread(6, 0)
     pos[1] = pos[0] + [0.9, 0.5, -0.3]  # an overlapping pair: overlap form in the mobility, slip cut
     mob = np.empty((18, 18))
-    translational_mobility(pos, 1.0, FLUID.viscosity, mob)
+    translational_mobility(FLUID, pos, mob)
     assert np.allclose(mob, FLUID.mobility_matrix(pos)[:18, :18], rtol=1e-13, atol=1e-16)
     p = np.array([0.3, -0.4, 0.866])
     p /= np.linalg.norm(p)
     out = np.empty((6, 3))
-    slip_pair_velocity(pos, p, 1.0, 0.7, -1.3, out)
+    slip_pair_velocity(FLUID, pos, p, 0.7, -1.3, out)
     modes = particles.SlipModes.uniaxial(np.array([p]), V2s=0.7, V4a=-1.3)
     want = np.zeros((6, 3))
     for i in range(6):
@@ -49,8 +49,8 @@ def test_deterministic_step_equals_rigid_body_motion():
     conf = SphericalConfinement(3.0, 2.0)
     p = np.array([0.0, 0.0, 1.0])
     dt = 1e-3
-    init, step = make_fixed_orientation_integrator(FLUID, kT=0.0, dt=dt, orientation=p, v0=0.4, V2s=-0.8, V4a=0.5,
-                                                   confinement=conf, weight=0.3)
+    init, step = make_fixed_orientation_integrator(FLUID, kT=0.0, dt=dt, orientation=p, v0=0.4,
+                                                   slip={"V2s": -0.8, "V4a": 0.5}, fields=conf + Gravity(0.3))
     st = step(init(pos, realizations=2, seed=0), 1)
     forces, _ = conf.forces_torques(pos, np.tile(p, (7, 1)))
     forces = forces + np.array([0, 0, -0.3])
@@ -67,7 +67,7 @@ def test_passive_spheres_in_the_confinement_reach_boltzmann():
     want = quad(lambda r: r**4 * np.exp(-u(r)), 0, 8)[0] / quad(lambda r: r**2 * np.exp(-u(r)), 0, 8)[0]
     rng = np.random.default_rng(3)
     pos = rng.uniform(-1.2, 1.2, size=(600, 4, 3))
-    init, step = make_fixed_orientation_integrator(FLUID, kT=1.0, dt=4e-3, confinement=conf, max_jump=3.0)
+    init, step = make_fixed_orientation_integrator(FLUID, kT=1.0, dt=4e-3, fields=conf, max_jump=3.0)
     st = step(init(pos, seed=5), 1500)
     acc = []
     for _ in range(5):
@@ -80,8 +80,8 @@ def test_bad_input():
     with pytest.raises(ValueError, match="orientation"):
         make_fixed_orientation_integrator(FLUID, kT=1.0, dt=1e-3, orientation=(0, 0, 0))
     with pytest.raises(ValueError, match="smooth"):
-        make_fixed_orientation_integrator(FLUID, kT=1.0, dt=1e-3, confinement=SphericalConfinement(2.0, 1.0, 3.0, "paper"))
+        make_fixed_orientation_integrator(FLUID, kT=1.0, dt=1e-3, fields=SphericalConfinement(2.0, 1.0, 3.0, "paper"))
     with pytest.raises(ValueError, match="confinement"):
-        make_fixed_orientation_integrator(FLUID, kT=1.0, dt=1.0, confinement=SphericalConfinement(2.0, 4.0))
+        make_fixed_orientation_integrator(FLUID, kT=1.0, dt=1.0, fields=SphericalConfinement(2.0, 4.0))
     with pytest.raises(ValueError, match="weight"):
-        make_fixed_orientation_integrator(FLUID, kT=1.0, dt=1e-3, weight=-1.0)
+        make_fixed_orientation_integrator(FLUID, kT=1.0, dt=1e-3, fields=Gravity(-1.0))

@@ -14,10 +14,10 @@ from particles.brownian.integrators import SimulationError
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
 IDEAL = dict(fluid=FLUID, positions=np.zeros((2, 3)), orientations=[[1.0, 0, 0], [0, 1.0, 0]], realizations=11,
-             kT=1.0, dt=1e-3, seed=3, vs=1.0, fields=F.HarmonicTraps(1.0), plane=(0, 0, 1), n_steps=250,
+             kT=1.0, dt=1e-3, seed=3, v0=1.0, fields=F.HarmonicTraps(1.0), plane=(0, 0, 1), n_steps=250,
              sample_every=100)  # samples at 100, 200 and the end 250
 HYDRO = dict(fluid=FLUID, positions=np.array([[0.0, 0, 0], [3.0, 0.5, 0]]), orientations=[[0, 0, 1.0], [0, 1.0, 0]],
-             realizations=3, kT=1.0, dt=1e-2, seed=5, slip={"vs": 1.0, "V2s": 0.5}, n_steps=5, sample_every=2)
+             realizations=3, kT=1.0, dt=1e-2, seed=5, v0=1.0, slip={"V2s": 0.5}, n_steps=5, sample_every=2)
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +86,7 @@ def test_hydro_distributed_equals_serial(client):
     for chunks in ([1, 2], 3):
         dist = run_ensemble_distributed("hydro", scheduler=client, chunks=chunks, progress=True, **HYDRO)
         assert_same(dist, serial)
-        assert [g.bit_generator.state for g in dist.state.rngs] == [g.bit_generator.state for g in serial.state.rngs]
+        assert [g.bit_generator.state for g in dist.state.rng] == [g.bit_generator.state for g in serial.state.rng]
 
 
 def test_scheduler_address_and_checkpoints_interoperate_with_serial(client, tmp_path):

@@ -10,7 +10,7 @@ from particles.brownian.ensemble import read_checkpoint, run_hydro_ensemble, run
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
 KW = dict(positions=np.zeros((2, 3)), orientations=[[1.0, 0, 0], [0, 1.0, 0]], realizations=50, kT=1.0, dt=1e-3,
-          seed=3, vs=1.0, fields=F.HarmonicTraps(1.0), plane=(0, 0, 1))
+          seed=3, v0=1.0, fields=F.HarmonicTraps(1.0), plane=(0, 0, 1))
 
 
 def test_resume_equals_uninterrupted(tmp_path):
@@ -120,7 +120,7 @@ def test_density_on_a_py_pde_grid(rng):
 
 def test_hydro_resume_equals_uninterrupted(tmp_path):
     kw = dict(positions=np.array([[0.0, 0, 0], [3.0, 0, 0]]), orientations=[[1.0, 0, 0], [0, 1.0, 0]], realizations=2,
-              kT=1.0, dt=1e-3, seed=5, fields=F.HarmonicTraps(1.0, [[0.0, 0, 0], [3.0, 0, 0]]), slip=dict(vs=1.0, V2s=0.5))
+              kT=1.0, dt=1e-3, seed=5, fields=F.HarmonicTraps(1.0, [[0.0, 0, 0], [3.0, 0, 0]]), v0=1.0, slip=dict(V2s=0.5))
     full = run_hydro_ensemble(FLUID, n_steps=40, **kw)
     ck = tmp_path / "hydro.h5"
     run_hydro_ensemble(FLUID, n_steps=25, checkpoint=ck, checkpoint_every=10, **kw)

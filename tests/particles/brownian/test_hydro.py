@@ -82,7 +82,7 @@ def test_kT_div_mu_drift_gives_boltzmann(drift):
 def test_deterministic_swimmer_in_trap_settles_at_R_star():
     """kT = 0: one swimmer (vs p) in a trap of stiffness k comes to rest at R* = 6 pi eta b vs/k."""
     k, vs = 1.0, 0.3
-    init, step = make_hydrodynamic_integrator(FLUID, kT=0.0, dt=2e-2, fields=F.HarmonicTraps(k), slip=dict(vs=vs))
+    init, step = make_hydrodynamic_integrator(FLUID, kT=0.0, dt=2e-2, fields=F.HarmonicTraps(k), v0=vs)
     st = init(np.zeros((1, 3)), [[0.0, 0.6, 0.8]])
     step(st, 600)
     r_star = 6 * np.pi * FLUID.viscosity * FLUID.radius * vs / k
@@ -97,7 +97,7 @@ def test_failures_keep_state():
         make_hydrodynamic_integrator(FLUID, kT=1.0, dt=10.0, fields=F.HarmonicTraps(10.0))
     with pytest.raises(ValueError, match="drift must be one of"):
         make_hydrodynamic_integrator(FLUID, kT=1.0, dt=1e-3, drift="ito")
-    init, step = make_hydrodynamic_integrator(FLUID, kT=0.0, dt=1.0, slip=dict(vs=50.0))
+    init, step = make_hydrodynamic_integrator(FLUID, kT=0.0, dt=1.0, v0=50.0)
     st = init(POS, ORI)
     with pytest.raises(SimulationError, match=r"larger than max_jump = 1 at step 0, particle 0, realization 0"):
         step(st, 3)

@@ -29,7 +29,7 @@ def test_free_abp_mean_square_displacement(plane):
     d = 2 if plane else 3
     v0 = 2.0
     p0 = np.array([[1.0, 0.0, 0.0]])
-    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, plane=plane)
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, v0=v0, plane=plane)
     st = init(np.zeros((1, 3)), p0, realizations=40_000, seed=11)
     t = 0.0
     for n in (100, 400, 1500):
@@ -50,7 +50,7 @@ def test_abp_in_harmonic_trap_stationary_moments(plane):
     d = 2 if plane else 3
     v0, k = 1.5, 0.9  # kappa = mu_T k = 1.2, D_r = 1
     kappa = MU_T * k
-    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.HarmonicTraps(k), plane=plane)
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, v0=v0, fields=F.HarmonicTraps(k), plane=plane)
     st = init(np.zeros((1, 3)), [[0.0, 1.0, 0.0]], realizations=20_000, seed=5)
     step(st, int(12 / min(kappa, DR_) / st.dt))  # many relaxation times
     r = st.positions[:, 0]
@@ -101,7 +101,7 @@ def test_one_step_noise_covariance():
 
 
 def test_result_does_not_depend_on_thread_count():
-    init, step = make_ideal_integrator(FLUID, kT=KT, dt=1e-3, vs=1.0, fields=F.HarmonicTraps(2.0))
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=1e-3, v0=1.0, fields=F.HarmonicTraps(2.0))
     out = []
     for threads in (1, numba.config.NUMBA_NUM_THREADS):
         numba.set_num_threads(threads)
@@ -131,7 +131,7 @@ def test_bad_input_and_failures():
     with pytest.raises(ValueError, match="not a one-body field"):
         make_ideal_integrator(FLUID, kT=KT, dt=1e-3, fields=F.WCA(1.0, 2.0))[0](np.zeros((1, 3)), [[1.0, 0, 0]])
     # a huge self-propulsion makes a step longer than max_jump: the run stops with a readable state
-    init, step = make_ideal_integrator(FLUID, kT=KT, dt=1e-3, vs=1e4)
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=1e-3, v0=1e4)
     st = init(np.zeros((2, 3)), [[1.0, 0, 0]] * 2, realizations=3, seed=1)
     with pytest.raises(SimulationError, match=r"displacement larger than max_jump = 1 at step 0 .*particle 0"):
         step(st, 10)
@@ -145,7 +145,7 @@ def test_trap_fourth_moment(plane):
 
     d = 2 if plane else 3
     v0, k = 6.0, 0.9  # strongly non-Gaussian: excess kurtosis -0.49 (3D), -0.96 (2D)
-    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.HarmonicTraps(k), plane=plane)
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, v0=v0, fields=F.HarmonicTraps(k), plane=plane)
     st = init(np.zeros((1, 3)), [[0.0, 1.0, 0.0]], realizations=30_000, seed=21)
     step(st, 6000)
     want = trap_moments(d, DT_, DR_, v0, MU_T * k)
@@ -176,7 +176,7 @@ def test_sedimentation_tail_2d():
     ori = np.stack([np.sin(th), np.zeros(m), np.cos(th)], 1)[:, None, :]
     pos = np.zeros((m, 1, 3))
     pos[:, 0, 2] = rng.exponential(lam, m)
-    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.Gravity(w) + F.HarmonicWall(50.0),
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, v0=v0, fields=F.Gravity(w) + F.HarmonicWall(50.0),
                                        plane=(0.0, 1.0, 0.0))
     st = init(pos, ori, seed=4)
     step(st, 15000)
@@ -209,7 +209,7 @@ def test_sedimentation_tail_3d():
     ori = (ori / np.linalg.norm(ori, axis=1, keepdims=True))[:, None, :]
     pos = np.zeros((m, 1, 3))
     pos[:, 0, 2] = rng.exponential(lam, m)
-    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, vs=v0, fields=F.Gravity(w) + F.HarmonicWall(50.0))
+    init, step = make_ideal_integrator(FLUID, kT=KT, dt=2e-3, v0=v0, fields=F.Gravity(w) + F.HarmonicWall(50.0))
     st = step(init(pos, ori, seed=6), 12000)
     z = st.positions[:, 0, 2]
     edges = np.linspace(1.5 * lam, 5 * lam, 15)

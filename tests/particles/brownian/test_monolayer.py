@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import particles
+import particles.fields as Fl
 from particles.brownian.integrators import SimulationError
 from particles.brownian.monolayer import make_monolayer_integrator, monolayer_mobility
 
@@ -24,7 +25,7 @@ def test_mobility_is_the_in_plane_block_of_rpy():
     pos, _ = _config(7)
     n = len(pos)
     mob, drift = np.empty((3 * n, 3 * n)), np.empty(2 * n)
-    monolayer_mobility(np.ascontiguousarray(pos[:, :2]), FLUID.radius, FLUID.viscosity, mob, drift)
+    monolayer_mobility(FLUID, np.ascontiguousarray(pos[:, :2]), mob, drift)
     full = FLUID.mobility_matrix(pos)  # (6N, 6N): translations then rotations
     dofs = [3 * i + a for i in range(n) for a in range(2)] + [3 * n + 3 * i + 2 for i in range(n)]
     assert np.allclose(mob, full[np.ix_(dofs, dofs)], rtol=1e-13, atol=1e-15)
@@ -37,7 +38,8 @@ def test_mobility_is_the_in_plane_block_of_rpy():
 def test_deterministic_step_equals_rigid_body_motion():
     pos, ori = _config(6, seed=1)
     k, F0, T0, vs, dt = 0.6, np.array([0.3, -0.2]), 0.4, 1.5, 1e-3
-    init, step = make_monolayer_integrator(FLUID, kT=0.0, dt=dt, vs=vs, trap_stiffness=k, force=F0, torque=T0)
+    init, step = make_monolayer_integrator(FLUID, kT=0.0, dt=dt, v0=vs, fields=Fl.HarmonicTraps(k) + Fl.ConstantForce([*F0, 0.0])
+                                           + Fl.ConstantTorque([0.0, 0.0, T0]))
     st = step(init(pos, ori, realizations=2, seed=3), 1)
     forces = np.zeros((6, 3))
     forces[:, :2] = -k * pos[:, :2] + F0
@@ -57,7 +59,7 @@ def _equilibrium_x2(drift, seed=11):
     pos[:, 0] = [-1.0, 0.0, 1.0, 0.5]
     pos[:, 1] = [0.0, 1.0, -0.5, 0.0]
     ori = np.tile([1.0, 0, 0], (n, 1))
-    init, step = make_monolayer_integrator(FLUID, kT=kT, dt=5e-3, trap_stiffness=k, drift=drift, max_jump=3.0)
+    init, step = make_monolayer_integrator(FLUID, kT=kT, dt=5e-3, fields=Fl.HarmonicTraps(k), drift=drift, max_jump=3.0)
     st = step(init(pos, ori, realizations=1200, seed=seed), 600)  # 4 relaxation times 1/(mu_T k)
     acc = []
     for _ in range(6):
@@ -83,7 +85,7 @@ def test_bad_input():
     with pytest.raises(ValueError, match="dt"):
         make_monolayer_integrator(FLUID, kT=1.0, dt=0.0)
     with pytest.raises(ValueError, match="trap"):
-        make_monolayer_integrator(FLUID, kT=1.0, dt=1.0, trap_stiffness=10.0)
+        make_monolayer_integrator(FLUID, kT=1.0, dt=1.0, fields=Fl.HarmonicTraps(10.0))
     init, step = make_monolayer_integrator(FLUID, kT=1.0, dt=1e-3)
     pos, ori = _config(3)
     bad = pos.copy()
@@ -92,7 +94,7 @@ def test_bad_input():
         init(bad, ori, realizations=2)
     with pytest.raises(ValueError, match="realizations"):
         init(pos, ori)
-    init, step = make_monolayer_integrator(FLUID, kT=0.0, dt=1.0, force=(50.0, 0.0))
+    init, step = make_monolayer_integrator(FLUID, kT=0.0, dt=1.0, fields=Fl.ConstantForce([50.0, 0.0, 0.0]))
     st = init(pos, ori, realizations=2, seed=0)
     before = st.positions.copy()
     with pytest.raises(SimulationError, match="max_jump"):
