@@ -17,6 +17,7 @@ import pde
 from numba import prange
 
 import particles
+import particles.fields as F
 from smolu.models.abp2d import ABP2D, make_grid
 
 
@@ -41,7 +42,7 @@ def best(fn, reps=20):
 
 def main():
     fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
-    eq = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.75)
+    eq = ABP2D(fluid, kT=1.0, v0=2.0, fields=F.HarmonicTraps(0.75))
     print(f"numba threads {numba.get_num_threads()}")
     for shape in ((64, 64, 64), (128, 128, 64)):
         grid = make_grid((-8, 8), (-8, 8), shape)

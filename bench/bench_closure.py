@@ -20,6 +20,7 @@ import numpy as np
 import pde
 
 import particles
+import particles.fields as F
 from closures.convolution import fft_floor
 from closures.pair import FixedOrientationPair
 from smolu.models.abp2d import ABP2D, make_grid
@@ -54,11 +55,12 @@ def main():
 
     grid = make_grid((-32, 32), (-32, 32), (128, 128, 64))
     state = pde.ScalarField(grid, rng.random(grid.shape))
-    lin = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1).make_evolution_rate(state, None)
+    fields = F.HarmonicTraps(0.05) + F.ConstantTorque((0.0, 0.0, 0.1))
+    lin = ABP2D(fluid, kT=1.0, v0=2.0, fields=fields).make_evolution_rate(state, None)
     t_lin = best(lambda: lin(state.data))
 
     def monolayer(label, closure, **kw):
-        eq = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.05, torque=0.1, closure=closure,
+        eq = ABP2D(fluid, kT=1.0, v0=2.0, fields=fields, closure=closure,
                    slip={"V2s": 1.0, "V3t": 0.5}, supersample=1, **kw)
         t0 = time.perf_counter()
         eq.pair_fields(state.data, grid)

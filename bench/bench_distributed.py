@@ -30,7 +30,7 @@ def main():
     args = ap.parse_args()
     fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
     kw = dict(fluid=fluid, positions=np.zeros((1, 3)), orientations=[[1.0, 0, 0]], realizations=args.m, kT=1.0,
-              dt=1e-3, seed=1, vs=2.0, fields=F.HarmonicTraps(1.0), plane=(0, 0, 1), n_steps=args.n_steps,
+              dt=1e-3, seed=1, v0=2.0, fields=F.HarmonicTraps(1.0), plane=(0, 0, 1), n_steps=args.n_steps,
               sample_every=args.n_steps // 4)
     run_ideal_ensemble(**{**kw, "realizations": 2, "n_steps": 2})  # compile / load the cache
     t = time.perf_counter()

@@ -20,7 +20,10 @@ import numpy as np
 from numba import prange
 
 import particles
+import particles.fields as F
 from smolu.models.harmonic3d import _PARALLEL_MIN_SIZE, ABPHarmonic3D, make_grid, make_state
+
+FIELDS = F.HarmonicTraps(0.75) + F.BottomHeavy(1.0) + F.ConstantTorque((0.0, 0.0, 0.5))
 
 
 @numba.njit(parallel=True, cache=True)
@@ -64,7 +67,7 @@ def main():
     grid = make_grid(((-8, 8),) * 3, (32, 32, 32))
     for L in (2, 4, 6):
         for scheme in ("upwind", "central"):
-            eq = ABPHarmonic3D(fluid, L=L, kT=1.0, v0=2.0, trap_stiffness=0.75, T0=1.0, torque=(0.0, 0.0, 0.5),
+            eq = ABPHarmonic3D(fluid, L=L, kT=1.0, v0=2.0, fields=FIELDS,
                                scheme=scheme)
             state = make_state(grid, L, np.random.default_rng(0).uniform(size=((L + 1) ** 2,) + grid.shape))
             t0 = time.perf_counter()
@@ -81,12 +84,12 @@ def main():
                   f"{t_rhs / t_floor:5.1f}x the memory floor ({t_floor * 1e3:5.2f} ms); sparse matvec "
                   f"{t_sparse * 1e3:7.1f} ms ({t_sparse / t_rhs:.1f}x compiled, {m.nnz / 1e6:.0f}M nonzeros); "
                   f"first call {first:.1f} s", flush=True)
-    eq = ABPHarmonic3D(fluid, L=2, kT=1.0, v0=4.0, trap_stiffness=0.75, scheme="central")
+    eq = ABPHarmonic3D(fluid, L=2, kT=1.0, v0=4.0, fields=F.HarmonicTraps(0.75), scheme="central")
     for n in (16, 24, 32):
         g = make_grid(((-10.58, 10.58),) * 3, (n,) * 3)
         t0 = time.perf_counter()
         eq.steady_state(g, method="iterative")
-        print(f"steady state, trap, L = 2, {n}^3 cells ({9 * n**3} unknowns): {eq.last_iterations} GMRES iterations, "
+        print(f"steady state, trap, L = 2, {n}^3 cells ({9 * n**3} unknowns): {eq.solver_info['iterations']} GMRES iterations, "
               f"{time.perf_counter() - t0:.2f} s", flush=True)
 
 

@@ -33,7 +33,7 @@ def main(sizes):
         times = {}
         for kind in ("cholesky", "lanczos"):
             init, step = make_hydrodynamic_integrator(fluid, kT=1.0, dt=1e-3, fields=F.HarmonicTraps(1.0, pos.copy()),
-                                                      slip=dict(vs=1.0, V2s=0.5, V3t=1.0), noise=kind)
+                                                      v0=1.0, slip=dict(V2s=0.5, V3t=1.0), noise=kind)
             st = init(pos, ori, seed=1)
             step(st, 1)  # warm up
             reps = 2 if (kind == "cholesky" and n > 500) else 5

@@ -41,7 +41,7 @@ def main(m):
     fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
     print(f"numba threads: {numba.get_num_threads()}, M = {m}")
     for label, plane in (("2D", (0.0, 0.0, 1.0)), ("3D", None)):
-        init, step = make_ideal_integrator(fluid, kT=1.0, dt=1e-3, vs=1.0, fields=F.HarmonicTraps(1.0), plane=plane)
+        init, step = make_ideal_integrator(fluid, kT=1.0, dt=1e-3, v0=1.0, fields=F.HarmonicTraps(1.0), plane=plane)
         st = init(np.zeros((1, 3)), [[1.0, 0, 0]], realizations=m, seed=1)
         t0 = time.perf_counter()
         step(st, 1)

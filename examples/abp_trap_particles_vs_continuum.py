@@ -39,17 +39,18 @@ def main(out: pathlib.Path, realizations: int) -> None:
     out.mkdir(parents=True, exist_ok=True)
     fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, mu_T = 4/3
     kappa, d_t, d_r = fluid.mu_t * K, KT * fluid.mu_t, KT * fluid.mu_r
-    init, step = make_ideal_integrator(fluid, kT=KT, dt=2e-3, vs=V0, fields=F.HarmonicTraps(K), plane=(0, 0, 1))
+    init, step = make_ideal_integrator(fluid, kT=KT, dt=2e-3, v0=V0, fields=F.HarmonicTraps(K), plane=(0, 0, 1))
     state = step(init(np.zeros((1, 3)), [[1.0, 0, 0]], realizations=realizations, seed=2018), 5000)
     t_bd = time.perf_counter() - t0
     grid = make_grid((-8, 8), (-8, 8), (48, 48, 24))
-    field = ABP2D(fluid, kT=KT, v0=V0, trap_stiffness=K, scheme="central").steady_state(grid)
+    eq = ABP2D(fluid, kT=KT, v0=V0, fields=F.HarmonicTraps(K), scheme="central")
+    field = eq.steady_state(grid)
     t_pde = time.perf_counter() - t0 - t_bd
     xy = compare_density(field, state.positions, state.orientations, marginal=(2,))
     xt = compare_density(field, state.positions, state.orientations, marginal=(1,))
     want = exact.trap_moments(2, d_t, d_r, V0, kappa)
     mo_p = estimators.moments(state.positions, state.orientations)
-    mo_c = ABP2D.moments(field)
+    mo_c = eq.moments(field)
 
     fig, ax = plt.subplots(2, 2, figsize=(11, 9.5), constrained_layout=True)
     ext = [-8, 8, -8, 8]

@@ -46,9 +46,9 @@ def main(argv=None):
     cases = {"contractile": -1.0, "extensile": 1.0, "no slip": 0.0}
     res, summary = {}, {}
     for name, v2s in cases.items():
-        eq = ConfinedDipoles3D(fluid, kT=1.0, confinement=conf, slip={"V2s": v2s} if v2s else None)
+        eq = ConfinedDipoles3D(fluid, kT=1.0, fields=conf, slip={"V2s": v2s} if v2s else None)
         st = eq.steady_state(grid, mass=args.particles)
-        m = ConfinedDipoles3D.moments(st)
+        m = eq.moments(st)
         p = {f"{part}@{a:g}": eq.sphere_pressure(st, theta, radius=a, part=part, n_phi=16,
                                                    supersample=2 if a == conf.R else 1)
              for a in (conf.R, 2 * conf.R) for part in ("active", "total")}

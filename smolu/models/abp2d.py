@@ -8,12 +8,15 @@ The L11 part of eq. `one-particle-density` for spheres moving in a plane with or
                     - \\partial_\\theta [(\\omega + \\mu_R T) c - D_R \\partial_\\theta c],
 
 ``D_T = kT mu_T``, ``D_R = kT mu_R`` with the one-body mobilities of the geometry (``particles``),
-``F = -k (r - r_0) + F_0`` (harmonic trap plus constant force) plus optional soft walls in y
-(``k_w (y_low - y)`` below ``y_low``, ``-k_w (y - y_high)`` above ``y_high``), ``T`` a constant torque, ``omega`` the
-self-rotation rate. theta is periodic; x and y are periodic or closed by no-flux walls.
+``F(x, y, t)`` and ``T(x, y, theta, t)`` (about z) the forces and torques of the external ``fields``
+(:mod:`particles.fields`: traps, constant forces, soft walls, user potentials, time protocols; the force must
+not depend on the orientation), ``omega`` the self-rotation rate. theta is periodic; x and y are periodic or
+closed by no-flux walls.
 
 Discretisation: conservative finite volumes on the cells of the grid. Face fluxes
-``Phi = u c_face - D (c_R - c_L)/h`` with the face velocity evaluated exactly at the face, ``c_face`` by
+``Phi = u c_face - D (c_R - c_L)/h`` with the face velocity evaluated exactly at the face (the fields at the
+positions of the x faces (nx+1, ny), y faces (nx, ny+1) and at the theta faces (nx, ny, nt+1), so
+non-separable potentials work), ``c_face`` by
 first-order upwinding (``scheme="upwind"``, positivity-preserving, order 1) or the face average
 (``scheme="central"``, order 2, for cell Peclet numbers |u| h/(2D) < 1); no-flux walls have zero
 face flux. The total mass changes only by round-off. The operator is linear: it is assembled once as a
@@ -23,6 +26,7 @@ kernel (the compiled right-hand side used by py-pde's solvers).
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -34,49 +38,19 @@ from numba.extending import overload
 
 from particles._jit import jit
 
-from ..numerics.fv import AndersonMixer, LinearFV, flux_matrix, steady_state
+from ..numerics import solvers
+from ..numerics.fv import flux_matrix
+from .base import Model
 
 __all__ = ["ABP2D", "make_grid"]
 
 
 def make_grid(x_bounds, y_bounds, shape, periodic=(False, False)) -> pde.CartesianGrid:
-    """Grid over (x, y, theta in [0, 2 pi)); ``shape = (nx, ny, ntheta)``; theta is always periodic."""
+    """Grid over (x, y, theta in [0, 2 pi)); ``shape = (nx, ny, ntheta)``; theta is always periodic
+    (alias of :meth:`ABP2D.make_grid`)."""
     if len(shape) != 3 or min(shape) < 3:
         raise ValueError(f"shape must be (nx, ny, ntheta) with every entry >= 3, got {shape}")
-    return pde.CartesianGrid([tuple(x_bounds), tuple(y_bounds), (0.0, 2 * np.pi)], list(shape),
-                             periodic=[bool(periodic[0]), bool(periodic[1]), True])
-
-
-def _soft_wall_force(y, stiffness, walls):
-    """``k_w (y_lo - y)`` below ``y_lo`` and ``-k_w (y - y_hi)`` above ``y_hi`` (zero between)."""
-    if stiffness == 0 or walls is None:
-        return np.zeros_like(y)
-    lo, hi = walls
-    return stiffness * (np.clip(lo - y, 0.0, None) - np.clip(y - hi, 0.0, None))
-
-
-def _face_velocities(grid, v0, mu_t, mu_r, k, centre, force, omega, torque, wall_k=0.0, walls=None, wall_torque=0.0):
-    """Face-normal velocities along x (nx+1, ny, nt), y (nx, ny+1, nt), theta (nx, ny, nt+1), and their
-    separable parts ``(ax (nx+1,), ay (ny+1,), ex (nt,), ey (nt,), ut)`` used by the compiled kernel."""
-    (x0, _), (y0, _), _ = grid.axes_bounds
-    nx, ny, nt = grid.shape
-    hx, hy, _ = grid.discretization
-    tc = grid.axes_coords[2]
-    xf = x0 + hx * np.arange(nx + 1)
-    yf = y0 + hy * np.arange(ny + 1)
-    ax = mu_t * (force[0] - k * (xf - centre[0]))
-    ay = mu_t * (force[1] - k * (yf - centre[1]) + _soft_wall_force(yf, wall_k, walls))
-    ex, ey = v0 * np.cos(tc), v0 * np.sin(tc)
-    ux = np.broadcast_to(ex[None, None, :] + ax[:, None, None], (nx + 1, ny, nt)).copy()
-    uy = np.broadcast_to(ey[None, None, :] + ay[None, :, None], (nx, ny + 1, nt)).copy()
-    # angular velocity at the theta faces, (ny, nt + 1): constant part plus the aligning wall torque
-    # T = -Gamma n(y) sin(theta) cos(theta), n(y) = 1 inside the soft walls (turns p parallel to them)
-    tf = grid.discretization[2] * np.arange(nt + 1)
-    yc = grid.axes_coords[1]
-    inside = (_soft_wall_force(yc, 1.0, walls) != 0).astype(float) if walls is not None else np.zeros(ny)
-    wt = omega + mu_r * (torque - wall_torque * inside[:, None] * np.sin(tf)[None, :] * np.cos(tf)[None, :])
-    ut = np.broadcast_to(wt[None, :, :], (nx, ny, nt + 1)).copy()
-    return (ux, uy, ut), (ax, ay, ex, ey, np.ascontiguousarray(wt))
+    return ABP2D.make_grid((x_bounds, y_bounds), shape, periodic)
 
 
 def _to_faces(field, axis, periodic):
@@ -127,10 +101,11 @@ def _theta_part_impl(b, i, j, k):
 def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out):
     """Net face fluxes per cell, each y and theta face flux evaluated once (carried along j and k).
 
-    Face velocities: x faces ``sx[i, j] ex[k] + ax[i] + bx`` (``ax`` = mu_T F_x at the face,
+    Face velocities: x faces ``sx[i, j] ex[k] + ax[i, j] + bx`` (``ax`` (nx+1, ny) = mu_T F_x at the face,
     ``ex`` = v0 cos theta_k, ``sx`` a speed factor (nx+1, ny) and ``bx`` a pair velocity, ``bx[i, j]``
     (nx+1, ny) or, for orientation-resolved closures, ``bx[i, j, k]`` (nx+1, ny, nt)), y faces
-    ``sy[i, j] ey[k] + ay[j] + by`` ((nx, ny+1), by likewise), theta faces ``ut[j, k] + bw`` (``bw[i, j]`` or
+    ``sy[i, j] ey[k] + ay[i, j] + by`` (``ay`` (nx, ny+1), by likewise), theta faces ``ut[i, j, k] + bw`` (``ut``
+    (nx, ny, nt+1)) (``bw[i, j]`` or
     ``bw[i, j, k]`` at the low theta face of cell k). The two layouts compile to two specialisations (the 2D one
     keeps the pair fields out of the inner loop). Walls: factor 0 on the boundary faces; periodic: wrap."""
     nx, ny, nt = c.shape
@@ -143,50 +118,52 @@ def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht,
         j0 = ny - 1
         v0 = 1.0 if py else 0.0
         for k in range(nt):
-            u = sy[i, 0] * ey[k] + ay[0] + _cell_part(by, i, 0) + _theta_part(by, i, 0, k)
+            u = sy[i, 0] * ey[k] + ay[i, 0] + _cell_part(by, i, 0) + _theta_part(by, i, 0, k)
             ylow[k] = v0 * _flux(u, c[i, j0, k], c[i, 0, k], dt_, hy, central)
         for j in range(ny):
             jr = j + 1 if j < ny - 1 else 0
             vr = 1.0 if (j < ny - 1 or py) else 0.0
             sxl, sxr = sx[i, j], sx[i + 1, j]
-            uxl, uxr = ax[i] + _cell_part(bx, i, j), ax[i + 1] + _cell_part(bx, i + 1, j)
-            syr, uyr = sy[i, j + 1], ay[j + 1] + _cell_part(by, i, j + 1)
+            uxl, uxr = ax[i, j] + _cell_part(bx, i, j), ax[i + 1, j] + _cell_part(bx, i + 1, j)
+            syr, uyr = sy[i, j + 1], ay[i, j + 1] + _cell_part(by, i, j + 1)
             w = _cell_part(bw, i, j)
-            tlow = _flux(ut[j, 0] + w + _theta_part(bw, i, j, 0), c[i, j, nt - 1], c[i, j, 0], dr_, ht, central)
+            tlow = _flux(ut[i, j, 0] + w + _theta_part(bw, i, j, 0), c[i, j, nt - 1], c[i, j, 0], dr_, ht, central)
             for k in range(nt):
                 kr = k + 1 if k < nt - 1 else 0
                 ci = c[i, j, k]
                 fxr = wr * _flux(sxr * ex[k] + uxr + _theta_part(bx, i + 1, j, k), ci, c[ir, j, k], dt_, hx, central)
                 fxl = wl * _flux(sxl * ex[k] + uxl + _theta_part(bx, i, j, k), c[il, j, k], ci, dt_, hx, central)
                 fyr = vr * _flux(syr * ey[k] + uyr + _theta_part(by, i, j + 1, k), ci, c[i, jr, k], dt_, hy, central)
-                ftr = _flux(ut[j, k + 1] + w + _theta_part(bw, i, j, kr), ci, c[i, j, kr], dr_, ht, central)
+                ftr = _flux(ut[i, j, k + 1] + w + _theta_part(bw, i, j, kr), ci, c[i, j, kr], dr_, ht, central)
                 out[i, j, k] = -(fxr - fxl) / hx - (fyr - ylow[k]) / hy - (ftr - tlow) / ht
                 ylow[k] = fyr
                 tlow = ftr
 
 
-class ABP2D(LinearFV, pde.PDEBase):
+class ABP2D(Model, name="abp2d"):
     """2D active Brownian particles, ``c(x, y, theta, t)`` (module docstring for the equation).
 
     Args:
-        fluid: geometry with ``mu_t``, ``mu_r`` (e.g. :class:`particles.Unbounded`).
+        geometry: the fluid (``mu_t``, ``mu_r``; e.g. :class:`particles.Unbounded`).
         kT: thermal energy > 0. v0: self-propulsion speed. omega: self-rotation rate.
-        trap_stiffness: k >= 0 of the harmonic trap about ``trap_centre``; force: constant (F_x, F_y);
-        torque: constant torque about z.
-        scheme: ``"upwind"`` or ``"central"`` (see module docstring).
+        fields: external field (:mod:`particles.fields`), evaluated at the cell faces in the plane z = 0
+            (in-plane force components, torque about z); the force must not depend on the orientation.
+        scheme: ``"upwind"`` (default) or ``"central"`` (see module docstring).
         closure: the two-body term (:mod:`closures.registry` name or instance; None = one-body equation);
         slip: the neighbours' slip amplitudes (:data:`closures.pair.SLIP_KEYS`); supersample: sub-points per
         axis of the cell-averaged kernels; angular_order: harmonics of an orientation-resolved g kept
         (:class:`closures.pair.MonolayerPair`).
     """
 
-    check_implementation = False  # compared explicitly in the tests
+    n_spatial = 2
+    orientation_axes = (((0.0, 2 * math.pi), True),)
+    min_cells = 3
+    closures_allowed = True
+    evolve_methods = ("euler", "imex")
 
-    def __init__(self, fluid, *, kT: float, v0: float = 0.0, omega: float = 0.0, trap_stiffness: float = 0.0,
-                 trap_centre=(0.0, 0.0), force=(0.0, 0.0), torque: float = 0.0, scheme: str = "upwind",
-                 wall_stiffness: float = 0.0, walls=None, wall_torque: float = 0.0, closure=None, slip=None,
-                 supersample: int = 2, angular_order: int = 3):
-        super().__init__()
+    def __init__(self, geometry, *, kT: float, v0: float = 0.0, omega: float = 0.0, fields=None, closure=None,
+                 scheme: str | None = None, slip=None, supersample: int = 2, angular_order: int = 3):
+        super().__init__(geometry, kT=kT, v0=v0, omega=omega, fields=fields, scheme=scheme)
         from closures import registry
 
         # the two-body term (closures): None / "ideal" = one-body equation only (linear)
@@ -199,32 +176,50 @@ class ABP2D(LinearFV, pde.PDEBase):
         self.slip = dict(slip or {})
         self.supersample = int(supersample)
         self.angular_order = angular_order
-        self.fluid = fluid
-        if wall_torque and not wall_stiffness:
-            raise ValueError("wall_torque acts inside soft walls: give wall_stiffness > 0 and walls=(y_low, y_high)")
-        self.wall_torque = float(wall_torque)
-        if wall_stiffness < 0:
-            raise ValueError(f"wall_stiffness must be >= 0, got {wall_stiffness!r}")
-        if wall_stiffness > 0 and (walls is None or len(walls) != 2 or not walls[0] < walls[1]):
-            raise ValueError(f"soft walls need walls=(y_low, y_high) with y_low < y_high, got {walls!r}")
-        self.wall_k = float(wall_stiffness)
-        self.walls = None if walls is None else (float(walls[0]), float(walls[1]))
-        kT = float(kT)
-        if not np.isfinite(kT) or kT <= 0:
-            raise ValueError(f"kT must be a positive finite number, got {kT!r}")
-        if scheme not in ("upwind", "central"):
-            raise ValueError(f"scheme must be 'upwind' or 'central', got {scheme!r}")
-        if trap_stiffness < 0:
-            raise ValueError(f"trap_stiffness must be >= 0, got {trap_stiffness!r}")
-        self.mu_t, self.mu_r = float(fluid.mu_t), float(fluid.mu_r)
-        self.kT, self.v0, self.omega = kT, float(v0), float(omega)
-        self.D_t, self.D_r = kT * self.mu_t, kT * self.mu_r
-        self.k = float(trap_stiffness)
-        self.centre = np.asarray(trap_centre, float)
-        self.force = np.asarray(force, float)
-        self.torque = float(torque)
-        self.scheme = scheme
         self._cache: dict = {}
+
+    # ------------------------------------------------------------------ fields at the faces
+    def _orientations(self, theta) -> np.ndarray:
+        """``p = (cos theta, sin theta, 0)`` (..., 3)."""
+        theta = np.asarray(theta, float)
+        return np.stack([np.cos(theta), np.sin(theta), np.zeros_like(theta)], axis=-1)
+
+    def _points(self, x, y) -> np.ndarray:
+        """Positions (len(x), len(y), 1, 3) in the plane z = 0 (broadcast against orientations (nt, 3))."""
+        X, Y = np.meshgrid(x, y, indexing="ij")
+        return np.stack([X, Y, np.zeros_like(X)], axis=-1)[:, :, None, :]
+
+    def _planar_force(self, x, y, theta, t, axis):
+        """Force component ``axis`` (len(x), len(y)) at the points; ValueError if it depends on the orientation."""
+        f = self.forces_torques(self._points(x, y), self._orientations(theta), t)[0][..., axis]
+        if np.any(f != f[..., :1]):
+            raise ValueError(f"ABP2D needs forces independent of the orientation; {self.fields!r} is not")
+        return f[..., 0]
+
+    def _face_velocities(self, grid, t):
+        """Face-normal velocities along x (nx+1, ny, nt), y (nx, ny+1, nt), theta (nx, ny, nt+1), and the parts
+        ``(ax (nx+1, ny), ay (nx, ny+1), ex (nt,), ey (nt,), ut (nx, ny, nt+1))`` of the compiled kernel."""
+        (x0, _), (y0, _), _ = grid.axes_bounds
+        nx, ny, nt = grid.shape
+        hx, hy, ht = grid.discretization
+        xc, yc, tc = grid.axes_coords
+        xf = x0 + hx * np.arange(nx + 1)
+        yf = y0 + hy * np.arange(ny + 1)
+        ax = self.mu_t * self._planar_force(xf, yc, tc, t, 0)
+        ay = self.mu_t * self._planar_force(xc, yf, tc, t, 1)
+        ex, ey = self.v0 * np.cos(tc), self.v0 * np.sin(tc)
+        ux = np.ascontiguousarray(ex[None, None, :] + ax[:, :, None])
+        uy = np.ascontiguousarray(ey[None, None, :] + ay[:, :, None])
+        tf = ht * np.arange(nt + 1)
+        torque = self.forces_torques(self._points(xc, yc), self._orientations(tf), t)[1][..., 2]
+        ut = np.ascontiguousarray(self.omega + self.mu_r * torque)  # (nx, ny, nt + 1)
+        return (ux, uy, ut), (np.ascontiguousarray(ax), np.ascontiguousarray(ay), ex, ey, ut)
+
+    def _faces(self, grid, t=None):
+        """Face data at time t (cached for time-independent fields)."""
+        if not self.time_dependent:
+            return self._data(grid)[0], self._data(grid)[3]
+        return self._face_velocities(grid, 0.0 if t is None else t)
 
     # ------------------------------------------------------------------ operator data
     def _data(self, grid):
@@ -233,10 +228,11 @@ class ABP2D(LinearFV, pde.PDEBase):
             self._cache.clear()
             self._check_grid(grid)
             self._check_resolution(grid)
-            if self.k > 0 and any(grid.periodic[:2]):
+            from particles.fields import HarmonicTraps
+
+            if any(isinstance(f, HarmonicTraps) for f in self.field_parts()) and any(grid.periodic[:2]):
                 raise ValueError("a harmonic trap needs no-flux walls in x and y (periodic=(False, False))")
-            u, parts = _face_velocities(grid, self.v0, self.mu_t, self.mu_r, self.k, self.centre, self.force,
-                                        self.omega, self.torque, self.wall_k, self.walls, self.wall_torque)
+            u, parts = self._face_velocities(grid, 0.0)
             self._cache[key] = (u, grid.discretization, tuple(grid.periodic[:2]), parts)
             self._pair = None
             if self.closure is not None and self.closure.hydrodynamic:
@@ -251,21 +247,18 @@ class ABP2D(LinearFV, pde.PDEBase):
         """True when a closure adds a two-body term (the operator then depends on c)."""
         return self.closure is not None
 
-    def external_force(self, grid) -> np.ndarray:
-        """External force (2, nx, ny) at the cell centres: trap, constant force and soft walls."""
-        x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
-        fx = self.force[0] - self.k * (x - self.centre[0])
-        fy = self.force[1] - self.k * (y - self.centre[1]) + _soft_wall_force(y, self.wall_k, self.walls)
-        return np.stack([fx, fy])
+    def external_force(self, grid, t: float = 0.0) -> np.ndarray:
+        """External in-plane force (2, nx, ny) at the cell centres."""
+        xc, yc, tc = grid.axes_coords
+        return np.stack([self._planar_force(xc, yc, tc, t, 0), self._planar_force(xc, yc, tc, t, 1)])
 
-    def external_torque(self, grid) -> np.ndarray:
-        """External torque about z (ny, ntheta) at the cell centres (constant plus the aligning wall torque)."""
-        yc, tc = grid.axes_coords[1], grid.axes_coords[2]
-        inside = (_soft_wall_force(yc, 1.0, self.walls) != 0).astype(float) if self.walls is not None else 0 * yc
-        return self.torque - self.wall_torque * inside[:, None] * (np.sin(tc) * np.cos(tc))[None, :]
+    def external_torque(self, grid, t: float = 0.0) -> np.ndarray:
+        """External torque about z (nx, ny, ntheta) at the cell centres."""
+        xc, yc, tc = grid.axes_coords
+        return np.ascontiguousarray(self.forces_torques(self._points(xc, yc), self._orientations(tc), t)[1][..., 2])
 
-    def pair_fields(self, c, grid):
-        """Face fields of the two-body term for the density ``c`` (nx, ny, nt): speed factors ``sx`` (nx+1, ny),
+    def pair_fields(self, c, grid, t=None):
+        """Face fields of the two-body term for the density ``c`` (nx, ny, nt) (external fields at time ``t``): speed factors ``sx`` (nx+1, ny),
         ``sy`` (nx, ny+1), pair velocities ``bx`` (nx+1, ny), ``by`` (nx, ny+1) and angular velocity ``bw``
         (nx, ny); for an orientation-resolved closure ``bx`` (nx+1, ny, nt), ``by`` (nx, ny+1, nt) and ``bw``
         (nx, ny, nt) at the low theta faces."""
@@ -283,11 +276,15 @@ class ABP2D(LinearFV, pde.PDEBase):
             return (_to_faces(factor, 0, px), _to_faces(factor, 1, py), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)),
                     np.zeros((nx, ny)))
         key = ("pair", id(grid))
-        if key not in self._cache:
-            self._cache[key] = (np.ones((nx + 1, ny)), np.ones((nx, ny + 1)), self.external_force(grid),
-                                self.external_torque(grid))
+        if key not in self._cache or self.time_dependent:
+            tt = 0.0 if t is None else t
+            self._cache[key] = (np.ones((nx + 1, ny)), np.ones((nx, ny + 1)), self.external_force(grid, tt),
+                                self.external_torque(grid, tt))
         sx, sy, force, torque = self._cache[key]
-        tau = (c * torque[None]).sum(axis=2) * ht if self.wall_torque else self.torque * rho
+        if np.all(torque == torque.flat[0]):  # a uniform torque: T rho
+            tau = torque.flat[0] * rho
+        else:
+            tau = (c * torque).sum(axis=2) * ht
         u, w = self._pair.velocities(c, force, tau, rho=rho, harmonics=harm)
         if w.ndim == 2:  # independent of theta
             return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), w
@@ -320,174 +317,163 @@ class ABP2D(LinearFV, pde.PDEBase):
         if not (grid.periodic[2] and abs(t0) < 1e-12 and abs(t1 - 2 * np.pi) < 1e-12):
             raise ValueError("the third axis must be theta in [0, 2 pi) and periodic")
 
-    def _velocities(self, grid, c=None):
-        """Face velocities (ux, uy, ut) including the two-body fields of the density ``c`` (if nonlinear)."""
-        (ux, uy, ut), _, _, (ax, ay, ex, ey, _) = self._data(grid)
+    def _velocities(self, grid, c=None, t=None):
+        """Face velocities (ux, uy, ut) at time ``t`` including the two-body fields of the density ``c`` (if
+        nonlinear)."""
+        self._data(grid)
+        (ux, uy, ut), (ax, ay, ex, ey, _) = self._faces(grid, t)
         if self.closure is None:
             return ux, uy, ut
         if c is None:
             raise ValueError("this equation has a two-body term (closure): pass the density c")
-        sx, sy, bx, by, bw = self.pair_fields(np.asarray(c, float), grid)
+        sx, sy, bx, by, bw = self.pair_fields(np.asarray(c, float), grid, t)
         if bw.ndim == 2:  # independent of theta
             bx, by, bw = bx[:, :, None], by[:, :, None], bw[:, :, None]
         else:  # theta faces 0..nt (the last is face 0)
             bw = np.concatenate([bw, bw[:, :, :1]], axis=2)
-        ux = sx[:, :, None] * ex[None, None, :] + ax[:, None, None] + bx
-        uy = sy[:, :, None] * ey[None, None, :] + ay[None, :, None] + by
+        ux = sx[:, :, None] * ex[None, None, :] + ax[:, :, None] + bx
+        uy = sy[:, :, None] * ey[None, None, :] + ay[:, :, None] + by
         return ux, uy, ut + bw
 
-    def stable_dt(self, grid, c=None) -> float:
+    def stable_dt(self, grid, state=None) -> float:
         """Largest explicit-Euler step that keeps the upwind scheme positive: ``dt sum_a (|u_a|/h_a + 2 D_a/h_a^2) <= 1``
-        (with a closure: at the pair velocities of the density ``c``)."""
+        (with a closure: at the pair velocities of the density ``state``, a field or its data)."""
+        c = None if state is None else np.asarray(getattr(state, "data", state), float)
         (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c), grid.discretization
         rate = (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht
                 + 2 * self.D_t / hx**2 + 2 * self.D_t / hy**2 + 2 * self.D_r / ht**2)
         return 1.0 / rate
 
-    def matrix(self, grid, c=None) -> sp.csr_matrix:
+    def _recheck_bound(self, grid):
+        if self.closure is None:
+            return None
+        return lambda c: self.stable_dt(grid, c)
+
+    def matrix(self, grid, c=None, t: float | None = None) -> sp.csr_matrix:
         """The operator as a sparse matrix on the flattened cell values (C order), :func:`smolu.numerics.fv.flux_matrix`
-        (cached per grid); with a closure, the operator linearised at the density ``c`` (pair fields frozen)."""
+        (cached per grid); with a closure, the operator linearised at the density ``c`` (pair fields frozen);
+        time-dependent fields at ``t``."""
         _, (hx, hy, ht), (px, py), _ = self._data(grid)
         key = ("matrix", id(grid), grid.shape)
-        if self.closure is not None or key not in self._cache:
-            m = flux_matrix(grid.shape, (hx, hy, ht), (px, py, True), self._velocities(grid, c),
+        if self.closure is not None or self.time_dependent or key not in self._cache:
+            m = flux_matrix(grid.shape, (hx, hy, ht), (px, py, True), self._velocities(grid, c, t),
                             (self.D_t, self.D_t, self.D_r), self.scheme)
-            if self.closure is not None:
+            if self.closure is not None or self.time_dependent:
                 return m
             self._cache[key] = m
         return self._cache[key]
 
-    def evolution_rate(self, state, t: float = 0):
-        """numpy reference: the sparse operator (linearised at the state when there is a closure) times the state."""
+    def evolution_rate(self, state, t: float = 0.0):
+        """numpy reference: the sparse operator at ``t`` (linearised at the state when there is a closure) times
+        the state."""
         out = state.copy()
         c = state.data if self.closure is not None else None
-        out.data = (self.matrix(state.grid, c) @ state.data.ravel()).reshape(state.data.shape)
+        out.data = (self.matrix(state.grid, c, t) @ state.data.ravel()).reshape(state.data.shape)
         return out
 
     def steady_state(self, grid, mass: float = 1.0, *, tol: float = 1e-10, max_iter: int = 200, mixing: float = None,
                      method: str = "anderson", history: int = 6):
-        """The stationary density of total ``mass``: a direct sparse solve (:func:`smolu.numerics.fv.steady_state`). With a
-        closure, from the one-body solution ``c0``:
+        """The stationary density of total ``mass``: a direct sparse solve
+        (:func:`smolu.numerics.solvers.direct_steady_state`). With a closure, from the one-body solution ``c0``
+        (:func:`smolu.numerics.solvers.fixed_point`):
 
         * ``method="anderson"`` (default): the fixed point ``c <- c - L0^+ L(c) c`` (``L0`` the one-body operator,
           sparse LU factorised once with one pinned cell, ``L0^+`` keeping the mass) with Anderson mixing over
           ``history`` iterates and step ``mixing`` (default 1);
         * ``method="picard"``: ``c <- (1 - mixing) c + mixing S[L(c)]``, one sparse LU per iteration (default 0.5).
 
-        Iterates until the relative change (max norm) is below ``tol``; the field carries ``picard_iterations``
-        (the iteration count, either method); RuntimeError if not converged in ``max_iter``."""
+        Iterates until the relative change (max norm) is below ``tol``; :attr:`solver_info` holds the method, the
+        iteration count and the last relative change (``residual``) (the field also carries
+        ``picard_iterations``); RuntimeError if not converged in ``max_iter``."""
+        self._check_stationary()
+        if not (math.isfinite(mass) and mass > 0):
+            raise ValueError(f"mass must be positive and finite, got {mass!r}")
         vol = float(np.prod(grid.discretization))
         if self.closure is None:
-            return pde.ScalarField(grid, steady_state(self.matrix(grid), grid.shape, vol, mass))
+            m = self.matrix(grid)
+            c = solvers.direct_steady_state(m, grid.shape, vol, mass)
+            self.solver_info = {"method": "direct", "iterations": 1, "residual": solvers.relative_residual(m, c)}
+            return pde.ScalarField(grid, c)
         if method not in ("anderson", "picard"):
             raise ValueError(f"method must be 'anderson' or 'picard', got {method!r}")
-        mixing = (1.0 if method == "anderson" else 0.5) if mixing is None else float(mixing)
-        if not 0 < mixing <= 1:
-            raise ValueError(f"mixing must be in (0, 1], got {mixing!r}")
+        mixing = solvers.fixed_point_mixing(method, mixing)
         (ux, uy, ut), _, (px, py), _ = self._data(grid)
         l0 = flux_matrix(grid.shape, grid.discretization, (px, py, True), (ux, uy, ut),
                          (self.D_t, self.D_t, self.D_r), self.scheme)
-        c0 = steady_state(l0, grid.shape, vol, mass).ravel()
-        c = c0.copy()
-        change = np.inf
+        c0 = solvers.direct_steady_state(l0, grid.shape, vol, mass).ravel()
         if method == "anderson":
             j = int(np.argmax(c0))
-            a = l0.tolil()
-            a[j, :] = 0.0
-            a[j, j] = 1.0
-            lu = spla.splu(a.tocsc(), permc_spec="MMD_AT_PLUS_A")
-            rhs = self.make_evolution_rate(pde.ScalarField(grid, c0.reshape(grid.shape)), None)
-            mixer = AndersonMixer(history, mixing)
-        for it in range(max_iter):
-            if method == "picard":
-                new = steady_state(self.matrix(grid, c.reshape(grid.shape)), grid.shape, vol, mass).ravel()
-                f = mixing * (new - c)
-                c = c + f
-            else:
+            lu = solvers.pinned_lu(l0, j)
+            rhs = self._rate(grid, None)
+
+            def direction(c):
                 res = rhs(c.reshape(grid.shape)).ravel()
                 res[j] = 0.0
                 y = lu.solve(res)
                 y -= c0 * (y.sum() / c0.sum())
-                f = -y
-                c = mixer.update(c, f)
-            change = np.abs(f).max() / np.abs(c).max()
-            if not np.isfinite(change):
-                raise RuntimeError(f"the steady-state iteration diverged at iteration {it + 1}")
-            if change < tol:
-                field = pde.ScalarField(grid, c.reshape(grid.shape))
-                field.picard_iterations = it + 1
-                return field
-        raise RuntimeError(f"steady state ({method}) did not converge: relative change {change:.3g} after {max_iter} "
-                           f"iterations (tol = {tol:g}); try method='picard' with a smaller mixing")
+                return -y
+        else:
+            def direction(c):
+                new = solvers.direct_steady_state(self.matrix(grid, c.reshape(grid.shape)), grid.shape, vol,
+                                                  mass).ravel()
+                return mixing * (new - c)
+
+        c, it, change = solvers.fixed_point(direction, c0, method=method, mixing=mixing, history=history, tol=tol,
+                                            max_iter=max_iter)
+        self.solver_info = {"method": method, "iterations": it, "residual": change}
+        field = pde.ScalarField(grid, c.reshape(grid.shape))
+        field.picard_iterations = it
+        return field
 
     # ------------------------------------------------------------------ py-pde interface
-    def make_evolution_rate(self, state, backend):
-        """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel)."""
-        grid = state.grid
-        if getattr(grid, "_mesh", None) is not None:
-            raise RuntimeError("ABP2D does not support py-pde's MPI decomposition: its fused kernel needs the whole "
-                               "grid (the fluxes between subgrids would be lost); see docs/scaling.md")
-        _, (hx, hy, ht), (px, py), (ax, ay, ex, ey, ut) = self._data(grid)
+    def _kernel_rhs(self, grid, faces):
+        """``rhs(data, t)`` calling the fused kernel with the face data ``faces`` (compiled by py-pde's numba
+        backend when there is no closure)."""
+        _, (hx, hy, ht), (px, py), _ = self._data(grid)
+        ax, ay, ex, ey, ut = faces
         dt_, dr_ = self.D_t, self.D_r
         central = self.scheme == "central"
-        if self.closure is None:
-            sx, sy, bx, by, bw = self.pair_fields(None, grid)
+        sx, sy, bx, by, bw = self.pair_fields(None, grid)
 
-            def rhs(data, t=0.0):  # compiled into py-pde's steppers
-                out = np.empty_like(data)
-                _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
-                return out
-
-            return rhs
-        pair_fields = self.pair_fields
-
-        def rhs_pair(data, t=0.0):  # Python: the pair fields come from FFT convolutions
+        def rhs(data, t=0.0):  # compiled into py-pde's steppers
             out = np.empty_like(data)
-            sx, sy, bx, by, bw = pair_fields(data, grid)
             _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
             return out
 
-        return rhs_pair
+        return rhs
+
+    def _compiled_rate(self, grid):
+        if getattr(grid, "_mesh", None) is not None:
+            raise RuntimeError("ABP2D does not support py-pde's MPI decomposition: its fused kernel needs the whole "
+                               "grid (the fluxes between subgrids would be lost); see docs/scaling.md")
+        if self.closure is not None:
+            raise ValueError("ABP2D with a closure has no compiled rate (its pair fields come from FFT "
+                             "convolutions): use evolve()")
+        return self._kernel_rhs(grid, self._data(grid)[3])
+
+    def _rate(self, grid, t):
+        """``rhs(data, t)``: the fused kernel with the face data (at t for time-dependent fields) and, with a
+        closure, the pair fields of the data."""
+        if getattr(grid, "_mesh", None) is not None:
+            raise RuntimeError("ABP2D does not support py-pde's MPI decomposition: its fused kernel needs the whole "
+                               "grid (the fluxes between subgrids would be lost); see docs/scaling.md")
+        _, (hx, hy, ht), (px, py), parts = self._data(grid)
+        if self.closure is None and not self.time_dependent:
+            return self._kernel_rhs(grid, parts)
+        dt_, dr_ = self.D_t, self.D_r
+        central = self.scheme == "central"
+        pair_fields, faces = self.pair_fields, self._faces
+
+        def rhs_python(data, t=0.0):  # Python: the pair fields come from FFT convolutions, fields from t
+            ax, ay, ex, ey, ut = faces(grid, t)[1]
+            out = np.empty_like(data)
+            sx, sy, bx, by, bw = pair_fields(data if self.closure is not None else None, grid, t)
+            _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
+            return out
+
+        return rhs_python
 
     # ------------------------------------------------------------------ solvers
-    def validate_initial(self, state) -> None:
-        data = state.data
-        if not np.all(np.isfinite(data)):
-            raise ValueError("initial density must be finite")
-        # round-off negatives (e.g. of a central-scheme steady state, ~1e-13 of the maximum) are accepted
-        if data.min() < -1e-10 * max(np.abs(data).max(), 1e-300):
-            raise ValueError(f"initial density must be non-negative; min is {data.min():.3g}")
-
-    def evolve(self, state, t_range: float, dt: float, tracker=None):
-        """Explicit Euler steps with the compiled right-hand side up to exactly ``t_range`` (the step is
-        shortened to ``t_range / ceil(t_range / dt)``); refuses ``dt > stable_dt``."""
-        self.validate_initial(state)
-        bound = self.stable_dt(state.grid, state.data if self.closure is not None else None)
-        if dt > bound:
-            raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound {bound:.4g} of this grid and PDE")
-        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
-        if self.closure is None:
-            return self.solve(state, t_range=t_range, dt=t_range / n_steps, solver="euler", backend="numba",
-                              adaptive=False, tracker=tracker)
-        if tracker is not None:
-            raise ValueError("trackers are not supported with a closure: call evolve in chunks")
-        return self._evolve_pair(state, t_range / n_steps, n_steps)
-
-    def _evolve_pair(self, state, dt, n_steps, check_every: int = 50):
-        """Explicit Euler with the two-body term; re-checks the stability bound every ``check_every`` steps."""
-        rhs = self.make_evolution_rate(state, None)
-        c = state.data.copy()
-        for n in range(n_steps):
-            if n % check_every == 0 and n:
-                bound = self.stable_dt(state.grid, c)
-                if dt > bound:
-                    raise ValueError(f"the pair velocities grew past the explicit bound at t = {n * dt:g}: "
-                                     f"dt = {dt:g} > {bound:.4g}")
-            c += dt * rhs(c)
-        out = state.copy()
-        out.data = c
-        return out
-
     def evolve_adaptive(self, state, t_range: float, tolerance: float = 1e-4, tracker=None):
         """Adaptive explicit Euler (py-pde's error-controlled stepping) on the sparse operator (numpy backend:
         py-pde's compiled adaptive stepper recompiles on every call, ~15 s)."""
@@ -495,16 +481,17 @@ class ABP2D(LinearFV, pde.PDEBase):
         return self.solve(state, t_range=t_range, dt=0.5 * self.stable_dt(state.grid), solver="euler",
                           backend="numpy", adaptive=True, tolerance=tolerance, tracker=tracker)
 
-    def advection_dt(self, grid, c=None) -> float:
+    def advection_dt(self, grid, state=None) -> float:
         """Explicit bound of the advective part alone, ``dt sum_a |u_a|/h_a <= 1`` (IMEX step limit; with a
-        closure at the pair velocities of the density ``c``)."""
+        closure at the pair velocities of the density ``state``, a field or its data)."""
+        c = None if state is None else np.asarray(getattr(state, "data", state), float)
         (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c), grid.discretization
         return 1.0 / (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht + 1e-300)
 
-    def evolve_imex(self, state, t_range: float, dt: float):
+    def evolve_imex(self, state, t_range: float, dt: float, *, t_start: float = 0.0):
         """IMEX Euler for stiff diffusion: ``(I - dt L_D) c^(n+1) = c^n + dt L_A(c^n) c^n`` with the diffusive part
-        implicit (sparse LU, factorised once) and the upwinded advective part explicit (with a closure, rebuilt
-        from the pair fields of ``c^n`` every step); both parts conserve mass exactly, so does the step. Refuses
+        implicit (sparse LU, factorised once) and the upwinded advective part explicit (with a closure or
+        time-dependent fields, rebuilt every step); both parts conserve mass exactly, so does the step. Refuses
         ``dt`` above :meth:`advection_dt` (and stops with ValueError if the pair velocities grow past it)."""
         self.validate_initial(state)
         grid = state.grid
@@ -517,31 +504,46 @@ class ABP2D(LinearFV, pde.PDEBase):
         l_adv = flux_matrix(grid.shape, h, per, (ux, uy, ut), zeros, "upwind")
         l_dif = flux_matrix(grid.shape, h, per, (np.zeros_like(ux), np.zeros_like(uy), np.zeros_like(ut)),
                             (self.D_t, self.D_t, self.D_r), "central")
-        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
-        dt = t_range / n_steps
-        lu = spla.splu((sp.identity(l_dif.shape[0], format="csc") - dt * l_dif).tocsc(), permc_spec="MMD_AT_PLUS_A")
-        c = state.data.ravel().copy()
-        for _ in range(n_steps):
+        varying = self.closure is not None or self.time_dependent
+
+        def explicit(c, t):
+            if not varying:
+                return l_adv @ c
+            vel = self._velocities(grid, c.reshape(grid.shape) if self.closure is not None else None, t)
             if self.closure is not None:
-                vel = self._velocities(grid, c.reshape(grid.shape))
                 rate = sum(np.abs(v).max() / hh for v, hh in zip(vel, h))
-                if dt * rate > 1:
-                    raise ValueError(f"the pair velocities grew past the IMEX bound: dt = {dt:g} > {1 / rate:.4g}")
-                l_adv = flux_matrix(grid.shape, h, per, vel, zeros, "upwind")
-            c = lu.solve(c + dt * (l_adv @ c))
+                if h_step[0] * rate > 1:
+                    raise ValueError(f"the pair velocities grew past the IMEX bound: dt = {h_step[0]:g} > "
+                                     f"{1 / rate:.4g}")
+            return flux_matrix(grid.shape, h, per, vel, zeros, "upwind") @ c
+
+        h_step = [dt]
+
+        def make_solve(hh):
+            h_step[0] = hh
+            lu = spla.splu((sp.identity(l_dif.shape[0], format="csc") - hh * l_dif).tocsc(),
+                           permc_spec="MMD_AT_PLUS_A")
+            return lu.solve
+
+        c = solvers.imex_euler(explicit, make_solve, state.data.ravel(), t_start, t_range, dt)
         out = state.copy()
         out.data = c.reshape(grid.shape)
         return out
 
     # ------------------------------------------------------------------ observables
-    @staticmethod
-    def moments(field, centre=(0.0, 0.0)) -> dict:
-        """Mass and moments of a density field: ``mass``, ``x2``, ``y2``, ``r2``, ``x4``, ``r_dot_p``, ``polar``."""
-        grid = field.grid
+    def _particle_coords(self, positions, orientations):
+        theta = np.mod(np.arctan2(orientations[:, 1], orientations[:, 0]), 2 * np.pi)
+        return np.stack([positions[:, 0], positions[:, 1], theta], axis=1)
+
+    def moments(self, state, centre=None) -> dict:
+        """Mass and moments of a density field about ``centre`` (x, y) (default the origin): ``mass``, ``x2``, ``y2``,
+        ``r2``, ``x4``, ``r_dot_p``, ``polar`` (a pair)."""
+        grid = state.grid
+        centre = (0.0, 0.0) if centre is None else centre
         x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
         x = x - centre[0]
         y = y - centre[1]
-        w = field.data * np.prod(grid.discretization)
+        w = state.data * np.prod(grid.discretization)
         mass = w.sum()
         px, py = np.cos(th), np.sin(th)
         avg = lambda q: float((w * q).sum() / mass)  # noqa: E731
@@ -549,18 +551,25 @@ class ABP2D(LinearFV, pde.PDEBase):
                 "r_dot_p": avg(x * px + y * py), "polar": (avg(px), avg(py))}
 
     @staticmethod
-    def order_fields(field) -> dict:
-        """Orientational moments as fields on (x, y): density ``rho = Int c dtheta``, polarisation
-        ``P = Int p c dtheta`` (2, nx, ny) and nematic tensor ``Q = Int (p p - I/2) c dtheta`` (2, 2, nx, ny)."""
-        th = field.grid.axes_coords[2]
-        ht = field.grid.discretization[2]
-        c = field.data
+    def spatial_grid(grid) -> pde.CartesianGrid:
+        """The (x, y) grid of a (x, y, theta) grid."""
+        return pde.CartesianGrid(list(grid.axes_bounds[:2]), list(grid.shape[:2]), periodic=list(grid.periodic[:2]))
+
+    def order_fields(self, state) -> dict:
+        """Orientational moments as py-pde fields on (x, y) (:meth:`spatial_grid`): ``density`` ``rho = Int c dtheta``
+        (ScalarField), ``polarisation`` ``P = Int p c dtheta`` (VectorField, (2, nx, ny)) and ``nematic``
+        ``Q = Int (p p - I/2) c dtheta`` (Tensor2Field, (2, 2, nx, ny))."""
+        th = state.grid.axes_coords[2]
+        ht = state.grid.discretization[2]
+        c = state.data
         px, py = np.cos(th), np.sin(th)
         rho = c.sum(axis=2) * ht
         pol = np.stack([c @ px, c @ py]) * ht
         qxx = c @ (px * px - 0.5) * ht
         qxy = c @ (px * py) * ht
-        return {"rho": rho, "polarisation": pol, "nematic": np.array([[qxx, qxy], [qxy, -qxx]])}
+        g = self.spatial_grid(state.grid)
+        return {"density": pde.ScalarField(g, rho), "polarisation": pde.VectorField(g, pol),
+                "nematic": pde.Tensor2Field(g, np.array([[qxx, qxy], [qxy, -qxx]]))}
 
     def flux_field(self, field) -> np.ndarray:
         """Spatial probability current integrated over theta, ``J(x, y) = Int [(v0 p + mu_T F) c - D_T grad c] dtheta``
@@ -607,14 +616,18 @@ class ABP2D(LinearFV, pde.PDEBase):
         return float(self.kT * contact.sum(axis=-1).mean() * ht)
 
     def soft_wall_pressure(self, field, side: str = "y_low") -> float:
-        """Mechanical pressure on a soft wall: the force per unit length the particles exert on it,
-        ``P = (1/L_x) Int c(x, y, theta) |F_wall(y)| dx dy dtheta`` over the wall's side."""
-        if not self.wall_k:
-            raise ValueError("no soft walls: construct with wall_stiffness > 0 and walls=(y_low, y_high)")
+        """Mechanical pressure on a soft wall (:class:`particles.fields.SoftWalls` along y): the force per unit
+        length the particles exert on it, ``P = (1/L_x) Int c(x, y, theta) |F_wall(y)| dx dy dtheta`` over the
+        wall's side."""
+        from particles.fields import SoftWalls
+
+        walls = [f for f in self.field_parts() if isinstance(f, SoftWalls) and f.axis == 1]
+        if not walls:
+            raise ValueError("no soft walls: construct with fields=particles.fields.SoftWalls(k, low, high, axis=1)")
         if side not in ("y_low", "y_high"):
             raise ValueError(f"side must be 'y_low' or 'y_high', got {side!r}")
         y = field.grid.axes_coords[1]
-        f = _soft_wall_force(y, self.wall_k, self.walls)
+        f = sum(w.wall_force(y) for w in walls)
         f = np.clip(f, 0.0, None) if side == "y_low" else np.clip(-f, 0.0, None)
         (x0, x1), _, _ = field.grid.axes_bounds
         vol = float(np.prod(field.grid.discretization))

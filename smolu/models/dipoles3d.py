@@ -44,36 +44,37 @@ from __future__ import annotations
 import numpy as np
 import pde
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numba import prange
 
 from particles._jit import jit
 from particles.fields import SphericalConfinement
 from particles.modes import SlipModes
 
+from ..numerics import solvers
+from ..numerics.fv import flux_matrix
 from .abp2d import _to_faces
-from ..numerics.fv import AndersonMixer, flux_matrix
+from .base import Model
 
 __all__ = ["ConfinedDipoles3D", "make_confinement_grid"]
 
 
 def make_confinement_grid(half_width: float, n: int) -> pde.CartesianGrid:
-    """Closed cubic grid ``[-L, L]^3`` with ``n`` cells per axis (odd n puts a cell centre at the origin)."""
+    """Closed cubic grid ``[-L, L]^3`` with ``n`` cells per axis (odd n puts a cell centre at the origin); a
+    shorthand of :meth:`ConfinedDipoles3D.make_grid`."""
     if not (np.isfinite(half_width) and half_width > 0):
         raise ValueError(f"half_width must be a positive length, got {half_width!r}")
     if int(n) < 4:
         raise ValueError(f"n must be >= 4 cells per axis, got {n!r}")
-    return pde.CartesianGrid([(-float(half_width), float(half_width))] * 3, [int(n)] * 3)
+    return ConfinedDipoles3D.make_grid([(-float(half_width), float(half_width))] * 3, [int(n)] * 3)
 
 
 @jit(parallel=True)
-def _pressure_kernel(points, centres, weights, forces, E, S, offsets, b, eta, out_force, out_slip):
+def _pressure_kernel(points, centres, weights, forces, E, S, offsets, b, params, pair, out_force, out_slip):
     """Direct quadrature of the pressure at ``points`` (P, 3) of cells (M, 3) with particle numbers ``weights``
     (M,) and body forces ``forces`` (M, 3); each cell is averaged over the sub-point ``offsets`` (K, 3);
-    ``|x| < b`` is excluded."""
+    ``|x| < b`` is excluded. ``pair(w, x0, x1, x2, r2, F, E, S, params)`` is the geometry's pressure kernel
+    (``fluid.kernels.pressure_pair``: force part and 2s/3s slip part)."""
     npts, ncell, nsub = points.shape[0], centres.shape[0], offsets.shape[0]
-    c2 = 5.0 * eta * b * b
-    c3 = (35.0 / 24.0) * eta * b**3
     b2 = b * b
     for i in prange(npts):
         pf = 0.0
@@ -87,62 +88,51 @@ def _pressure_kernel(points, centres, weights, forces, E, S, offsets, b, eta, ou
                 r2 = x0 * x0 + x1 * x1 + x2 * x2
                 if r2 < b2:
                     continue
-                r = np.sqrt(r2)
-                ir3 = 1.0 / (r2 * r)
-                pf += w * (forces[j, 0] * x0 + forces[j, 1] * x1 + forces[j, 2] * x2) * ir3 / (4 * np.pi)
-                xs = (x0, x1, x2)
-                exx = 0.0
-                sxxx = 0.0
-                for a in range(3):
-                    for c in range(3):
-                        exx += E[a, c] * xs[a] * xs[c]
-                        for d in range(3):
-                            sxxx += S[a, c, d] * xs[a] * xs[c] * xs[d]
-                ps += w * (c2 * exx * ir3 / r2 + c3 * sxxx * ir3 / (r2 * r2))
+                df, ds = pair(w, x0, x1, x2, r2, forces[j, 0], forces[j, 1], forces[j, 2], E, S, params)
+                pf += df
+                ps += ds
         out_force[i] = pf
         out_slip[i] = ps
 
 
-class ConfinedDipoles3D(pde.PDEBase):
+class ConfinedDipoles3D(Model, name="dipoles3d"):
     """Fixed-orientation active dipoles in a spherical confinement with a pair closure (module docstring).
 
     Args:
-        fluid: geometry with ``radius``, ``viscosity``, ``mu_t`` (:class:`particles.Unbounded`).
+        geometry: the fluid with ``radius``, ``viscosity``, ``mu_t`` (:class:`particles.Unbounded`).
         kT: thermal energy > 0.
-        confinement: :class:`particles.fields.SphericalConfinement` (``form="smooth"`` or ``"paper"``).
         v0: self-propulsion speed along ``orientation`` [velocity] (any sign).
+        fields: one :class:`particles.fields.SphericalConfinement` (``form="smooth"`` or ``"paper"``), plus any
+            static forces of the position (e.g. :class:`~particles.fields.Gravity`, buoyant weight w).
+        closure: pair closure name (:func:`closures.registry.names`; default ``"mean_field"``) or None /
+            ``"ideal"`` (one-body equation).
+        scheme: ``"central"`` (default, order 2) or ``"upwind"`` (order 1, positivity preserving).
         orientation: the fixed unit vector p (3,) (normalised here); default z_hat.
-        weight: buoyant weight w >= 0 [force] (force ``-w z_hat``).
-        closure: pair closure name (:func:`closures.registry.names`) or None / ``"ideal"`` (one-body equation).
         slip: uniaxial slip amplitudes of the particles, keys of :data:`closures.pair.SLIP_KEYS`
             (``V2s``, ``V4a``, ...) [velocity]; they need a hydrodynamic closure.
-        scheme: ``"central"`` (order 2) or ``"upwind"`` (order 1, positivity preserving).
         supersample: sub-points per axis of the cell-averaged pair kernels.
         block_energy: paper's form only: cells where ``U >= block_energy kT`` are closed (zero density, no flux),
             since the printed potential diverges at r_max.
     """
 
-    check_implementation = False
+    default_scheme = "central"
+    n_spatial = 3
+    min_cells = 4
+    closures_allowed = True
+    rotates = False
 
-    def __init__(self, fluid, *, kT: float, confinement, v0: float = 0.0, orientation=(0.0, 0.0, 1.0),
-                 weight: float = 0.0, closure="mean_field", slip=None, scheme: str = "central", supersample: int = 2,
-                 block_energy: float = 40.0):
-        super().__init__()
+    def __init__(self, geometry, *, kT: float, v0: float = 0.0, omega: float = 0.0, fields=None,
+                 closure="mean_field", scheme: str | None = None, orientation=(0.0, 0.0, 1.0), slip=None,
+                 supersample: int = 2, block_energy: float = 40.0):
+        super().__init__(geometry, kT=kT, v0=v0, omega=omega, fields=fields, closure=closure, scheme=scheme)
         from closures import registry
         from closures.pair import _check_slip
 
-        kT = float(kT)
-        if not (np.isfinite(kT) and kT > 0):
-            raise ValueError(f"kT must be a positive finite number, got {kT!r}")
-        if not isinstance(confinement, SphericalConfinement):
-            raise ValueError(f"confinement must be a particles.fields.SphericalConfinement, got "
-                             f"{type(confinement).__name__}")
-        if not np.isfinite(v0):
-            raise ValueError(f"v0 must be finite, got {v0!r}")
-        if not (np.isfinite(weight) and weight >= 0):
-            raise ValueError(f"weight must be a finite number >= 0, got {weight!r}")
-        if scheme not in ("upwind", "central"):
-            raise ValueError(f"scheme must be 'upwind' or 'central', got {scheme!r}")
+        confs = [f for f in self.field_parts() if isinstance(f, SphericalConfinement)]
+        if len(confs) != 1 or self.time_dependent or any(getattr(f, "angular_stiffness", 0.0) for f in
+                                                         self.field_parts()):
+            self._refuse_fields("static fields with exactly one particles.fields.SphericalConfinement (plus forces "
+                                "of the position, e.g. Gravity)")
         if int(supersample) < 1:
             raise ValueError(f"supersample must be >= 1, got {supersample!r}")
         if not (np.isfinite(block_energy) and block_energy > 0):
@@ -158,11 +148,9 @@ class ConfinedDipoles3D(pde.PDEBase):
         if self.slip and (self.closure is None or not self.closure.hydrodynamic):
             raise ValueError("slip amplitudes need a hydrodynamic closure (closure='mean_field', "
                              "'excluded_volume' or 'tabulated')")
-        self.fluid, self.confinement = fluid, confinement
-        self.b, self.eta, self.mu_t = float(fluid.radius), float(fluid.viscosity), float(fluid.mu_t)
-        self.kT, self.D_t = kT, kT * self.mu_t
-        self.v0, self.weight = float(v0), float(weight)
-        self.scheme, self.supersample, self.block_energy = scheme, int(supersample), float(block_energy)
+        self.confinement = confs[0]
+        self.b, self.eta = float(geometry.radius), float(geometry.viscosity)
+        self.supersample, self.block_energy = int(supersample), float(block_energy)
         modes = SlipModes.uniaxial(self.p[None, :], **self.slip)
         self._E = np.ascontiguousarray(modes.full("2s")[0])
         self._S = np.ascontiguousarray(modes.full("3s")[0])
@@ -185,12 +173,11 @@ class ConfinedDipoles3D(pde.PDEBase):
         return ~(u < self.block_energy * self.kT)
 
     def external_force(self, points) -> np.ndarray:
-        """External force (..., 3) at ``points`` (..., 3): confinement plus weight (0 at closed points)."""
+        """External force (..., 3) at ``points`` (..., 3) of the fields (0 at closed points)."""
         pos = np.asarray(points, float)
         blocked = self._blocked(pos)
         safe = np.where(blocked[..., None], 0.0, pos)
-        f = self.confinement.forces_torques(safe.reshape(-1, 3), None)[0].reshape(pos.shape)
-        f[..., 2] -= self.weight
+        f = self.forces_torques(safe, self.p)[0]
         return np.where(blocked[..., None], 0.0, f)
 
     def _check_grid(self, grid):
@@ -284,52 +271,54 @@ class ConfinedDipoles3D(pde.PDEBase):
             o[1:] += flux
         return out
 
-    def evolution_rate(self, state, t: float = 0):
-        """py-pde interface: :meth:`rhs` of the state."""
+    def evolution_rate(self, state, t: float = 0.0):
+        """numpy reference: :meth:`rhs` of the state (the fields are static)."""
         out = state.copy()
         out.data = self.rhs(state.data, state.grid)
         return out
 
-    def stable_dt(self, grid, rho=None) -> float:
+    def _rate(self, grid, t):
+        if not self.nonlinear:
+            return self._compiled_rate(grid)
+        rhs = self.rhs
+        return lambda data, t=0.0: rhs(data, grid)
+
+    def _compiled_rate(self, grid):
+        if self.nonlinear:
+            raise ValueError("ConfinedDipoles3D with a hydrodynamic closure has no compiled rate (its pair velocity "
+                             "comes from FFT convolutions): use evolve()")
+        m = self.matrix(grid).tocsr()
+        m.sort_indices()
+        indptr, indices, values = m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.copy()
+        matvec = solvers.csr_matvec
+
+        def rhs(data, t=0.0):
+            out = np.empty_like(data)
+            matvec(indptr, indices, values, data.ravel(), out.ravel())
+            return out
+
+        return rhs
+
+    def stable_dt(self, grid, state=None) -> float:
         """Largest explicit-Euler step of the positivity bound ``dt sum_a (max|u_a|/h_a + 2 D_T/h_a^2) <= 1``
-        (with a closure at the pair velocity of ``rho``)."""
+        (with a closure at the pair velocity of the density ``state``, a field or its data)."""
+        rho = None if state is None else np.asarray(getattr(state, "data", state), float)
         vel = self.face_velocities(grid, rho)
         rate = sum(np.abs(u).max() / h + 2 * self.D_t / h**2 for u, h in zip(vel, grid.discretization))
         return 1.0 / rate
 
+    def advection_dt(self, grid, state=None) -> float:
+        """Explicit bound of the advective part alone, ``dt sum_a max|u_a|/h_a <= 1``."""
+        rho = None if state is None else np.asarray(getattr(state, "data", state), float)
+        vel = self.face_velocities(grid, rho)
+        return 1.0 / (sum(np.abs(u).max() / h for u, h in zip(vel, grid.discretization)) + 1e-300)
+
+    def _recheck_bound(self, grid):
+        return (lambda rho: self.stable_dt(grid, rho)) if self.nonlinear else None
+
     def validate_initial(self, state) -> None:
         self._check_grid(state.grid)
-        if not np.all(np.isfinite(state.data)):
-            raise ValueError("initial density must be finite")
-        if np.any(state.data < 0):
-            raise ValueError(f"initial density must be non-negative; min is {state.data.min():.3g}")
-
-    def evolve(self, state, t_range: float, dt: float, check_every: int = 50):
-        """Explicit Euler up to exactly ``t_range`` (step shortened to ``t_range/ceil(t_range/dt)``); refuses
-        ``dt > stable_dt`` at the start and stops with ValueError if the pair velocity grows past the bound
-        (re-checked every ``check_every`` steps)."""
-        self.validate_initial(state)
-        if not (np.isfinite(t_range) and t_range > 0):
-            raise ValueError(f"t_range must be a positive time, got {t_range!r}")
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive time, got {dt!r}")
-        grid = state.grid
-        rho = state.data.copy()
-        bound = self.stable_dt(grid, rho)
-        if dt > bound:
-            raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound {bound:.4g} of this grid and PDE")
-        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
-        dt = t_range / n_steps
-        for n in range(n_steps):
-            if self.nonlinear and n and n % check_every == 0:
-                bound = self.stable_dt(grid, rho)
-                if dt > bound:
-                    raise ValueError(f"the pair velocity grew past the explicit bound at t = {n * dt:g}: "
-                                     f"dt = {dt:g} > {bound:.4g}")
-            rho += dt * self.rhs(rho, grid)
-        out = state.copy()
-        out.data = rho
-        return out
+        super().validate_initial(state)
 
     # ------------------------------------------------------------------ steady state
     def _pinned_lu(self, grid, m):
@@ -338,12 +327,7 @@ class ConfinedDipoles3D(pde.PDEBase):
         open_ = d["open"].ravel()
         centre = tuple(n // 2 for n in grid.shape)
         j = int(np.ravel_multi_index(centre, grid.shape)) if d["open"][centre] else int(np.argmax(open_))
-        keep = open_.astype(float)
-        keep[j] = 0.0
-        pin = (~open_).astype(float)
-        pin[j] = 1.0
-        a = (sp.diags(keep) @ m + sp.diags(pin)).tocsc()
-        return spla.splu(a, permc_spec="MMD_AT_PLUS_A"), j
+        return solvers.pinned_lu(m, j, closed=~open_), j
 
     def one_body_steady_state(self, grid, mass: float = 1.0) -> np.ndarray:
         """Stationary density (nx, ny, nz) of the one-body operator (pair velocity off), total ``mass``."""
@@ -359,14 +343,14 @@ class ConfinedDipoles3D(pde.PDEBase):
 
     def steady_state(self, grid, mass: float = 1.0, *, method: str = "anderson", tol: float = 1e-8,
                      max_iter: int = 300, mixing: float = 1.0, history: int = 6):
-        """Stationary density of total ``mass`` (the number of particles) as a ScalarField with attributes
-        ``iterations`` and ``change`` (last relative max-norm update).
+        """Stationary density of total ``mass`` (the number of particles) as a ScalarField; :attr:`solver_info`
+        holds the method, the iterations and the last relative max-norm update (``residual``).
 
         ``method="anderson"``: fixed point ``rho <- rho - L0^+ L(rho) rho`` (``L0`` the one-body operator, factorised
         once; ``L0^+`` keeps the mass) with Anderson mixing over ``history`` iterates; ``method="picard"``:
-        ``rho <- (1 - mixing) rho + mixing S[L(rho)]`` with a sparse LU of the linearised operator per iteration.
-        Without a closure both reduce to one direct solve. Raises RuntimeError if the relative update has not
-        fallen below ``tol`` within ``max_iter`` iterations.
+        ``rho <- (1 - mixing) rho + mixing S[L(rho)]`` with a sparse LU of the linearised operator per iteration
+        (:func:`smolu.numerics.solvers.fixed_point`). Without a closure both reduce to one direct solve. Raises
+        RuntimeError if the relative update has not fallen below ``tol`` within ``max_iter`` iterations.
         """
         if method not in ("anderson", "picard"):
             raise ValueError(f"method must be 'anderson' or 'picard', got {method!r}")
@@ -376,6 +360,7 @@ class ConfinedDipoles3D(pde.PDEBase):
             raise ValueError(f"mixing must be in (0, 1], got {mixing!r}")
         if int(history) < 0:
             raise ValueError(f"history must be >= 0, got {history!r}")
+        self._check_stationary()
         vol = float(np.prod(grid.discretization))
         c = self.one_body_steady_state(grid, mass).ravel()
         d = self._cache
@@ -383,48 +368,52 @@ class ConfinedDipoles3D(pde.PDEBase):
         if self.nonlinear:
             c0 = d["c0"].ravel()
             lu, j = d["lu0"], d["pin0"]
-            mixer = AndersonMixer(history, mixing)
-            for it in range(1, max_iter + 1):
-                if method == "picard":
+            if method == "picard":
+                def direction(c):
                     lu_k, jk = self._pinned_lu(grid, self.matrix(grid, c.reshape(grid.shape)))
                     b = np.zeros(c.size)
                     b[jk] = 1.0
                     new = lu_k.solve(b)
                     new *= mass / (new.sum() * vol)
-                    f = mixing * (new - c)
-                    c = c + f
-                else:
+                    return mixing * (new - c)
+            else:
+                def direction(c):
                     res = self.rhs(c.reshape(grid.shape), grid).ravel()
                     res[j] = 0.0  # rows sum to zero: the pinned row follows from the others
                     y = lu.solve(res)
                     y -= c0 * (y.sum() * vol) / (c0.sum() * vol)  # L0^+ r with zero mass
-                    f = -y
-                    c = mixer.update(c, f)
-                change = np.abs(f).max() / np.abs(c).max()
-                if not np.isfinite(change):
-                    raise RuntimeError(f"the steady-state iteration diverged at iteration {it}")
-                if change < tol:
-                    break
-            else:
-                raise RuntimeError(f"steady state did not converge: relative change {change:.3g} after {max_iter} "
-                                   f"iterations (tol = {tol:g}); try method='picard' with mixing < 1")
-        field = pde.ScalarField(grid, c.reshape(grid.shape))
-        field.iterations, field.change = it, change
-        return field
+                    return -y
+
+            c, it, change = solvers.fixed_point(direction, c, method=method, mixing=mixing, history=history, tol=tol,
+                                                max_iter=max_iter)
+        self.solver_info = {"method": method if self.nonlinear else "direct", "iterations": max(it, 1),
+                            "residual": change if self.nonlinear else
+                            solvers.relative_residual(self.matrix(grid), c)}
+        return pde.ScalarField(grid, c.reshape(grid.shape))
 
     # ------------------------------------------------------------------ observables
-    @staticmethod
-    def moments(field) -> dict:
-        """``mass``, ``mean`` (3,), second moments about the origin (the confinement centre) ``x2, y2, z2`` and the
-        anisotropy ``z2/x2`` (< 1 oblate, > 1 prolate for p = z_hat)."""
-        grid = field.grid
+    def _particle_coords(self, positions, orientations):
+        return positions
+
+    def moments(self, state) -> dict:
+        """``mass``, mean position ``mean_x, mean_y, mean_z``, second moments about the origin (the confinement
+        centre) ``x2, y2, z2`` and the anisotropy ``z2/x2`` (< 1 oblate, > 1 prolate for p = z_hat)."""
+        grid = state.grid
         X = np.meshgrid(*grid.axes_coords, indexing="ij")
-        w = field.data * np.prod(grid.discretization)
+        w = state.data * np.prod(grid.discretization)
         mass = float(w.sum())
         avg = lambda q: float((w * q).sum() / mass)  # noqa: E731
         x2, y2, z2 = (avg(x**2) for x in X)
-        return {"mass": mass, "mean": np.array([avg(x) for x in X]), "x2": x2, "y2": y2, "z2": z2,
-                "anisotropy": z2 / x2}
+        out = {"mass": mass}
+        out.update({f"mean_{q}": avg(x) for q, x in zip("xyz", X)})
+        out.update({"x2": x2, "y2": y2, "z2": z2, "anisotropy": z2 / x2})
+        return out
+
+    def order_fields(self, state) -> dict:
+        """``density`` (ScalarField) and ``polarisation`` ``p rho`` (VectorField) on the (x, y, z) grid."""
+        rho = state.data
+        return {"density": pde.ScalarField(state.grid, rho),
+                "polarisation": pde.VectorField(state.grid, self.p[:, None, None, None] * rho[None])}
 
     def pressure(self, field, points, *, part: str = "total", supersample: int = 1) -> np.ndarray:
         """Fluid pressure (P,) at ``points`` (P, 3) of the density ``field`` (module docstring) [force/area]:
@@ -450,7 +439,8 @@ class ConfinedDipoles3D(pde.PDEBase):
         offs = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3) * np.asarray(grid.discretization)
         pf, ps = np.empty(len(pts)), np.empty(len(pts))
         _pressure_kernel(np.ascontiguousarray(pts), centres, weights, forces, self._E, self._S,
-                         np.ascontiguousarray(offs), self.b, self.eta, pf, ps)
+                         np.ascontiguousarray(offs), self.b, self.fluid.kernels.params,
+                         self.fluid.kernels.pressure_pair, pf, ps)
         return {"force": pf, "active": ps, "total": pf + ps}[part]
 
     def sphere_pressure(self, field, theta, *, radius: float | None = None, n_phi: int = 32, part: str = "total",

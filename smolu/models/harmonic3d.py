@@ -62,13 +62,13 @@ import pde
 import scipy.fft as sfft
 import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from numba import prange
 from scipy.special import sph_harm_y
 
 from particles._jit import jit
 
-from ..numerics.fv import LinearFV, pinned_null_vector
+from ..numerics import solvers
+from .base import Model
 
 __all__ = [
     "ABPHarmonic3D",
@@ -360,50 +360,50 @@ def _ell(mats, tol=0.0):
 
 
 # ---------------------------------------------------------------------------------------------- PDE
-class ABPHarmonic3D(LinearFV, pde.PDEBase):
+def _has_torque(field) -> bool:
+    """Whether a (time-dependent) field exerts torques (probed at two orientations and times)."""
+    pts = np.array([[0.3, -0.2, 0.1], [1.0, 0.5, -0.7]])
+    for t in (0.0, 0.37):
+        for p in (np.eye(3)[0], np.eye(3)[2]):
+            if np.any(field.forces_torques(pts, p, t)[1]):
+                return True
+    return False
+
+
+class ABPHarmonic3D(Model, name="harmonic3d"):
     """Active Brownian spheres in 3D, orientation in real spherical harmonics up to order L (module docstring).
 
     Args:
-        fluid: geometry with the one-body mobilities ``mu_t`` [velocity/force], ``mu_r`` [angular
+        geometry: the fluid with the one-body mobilities ``mu_t`` [velocity/force], ``mu_r`` [angular
             velocity/torque] (e.g. :class:`particles.Unbounded`).
-        L: truncation order >= 1 (``(L+1)^2`` coefficient fields).
         kT: thermal energy > 0. v0: self-propulsion speed along p [length/time].
-        trap_stiffness: k >= 0 of the harmonic trap about ``trap_centre`` (3,) [force/length].
-        weight: buoyant weight w (force ``-w z_hat``); force: constant (3,) force.
-        T0: bottom-heavy torque ``T0 p x z_hat`` [energy]; torque: constant (3,) torque.
-        scheme: ``"upwind"`` (characteristic upwinding, order 1) or ``"central"`` (order 2).
+        fields: external field (:mod:`particles.fields`): forces that depend on the position only,
+            evaluated at the faces (separable forces, ``F_a`` a function of ``r_a``, run in the fused kernel; any
+            other, e.g. a user :class:`~particles.fields.Potential`, on the assembled sparse operator), torques
+            from :class:`~particles.fields.BottomHeavy` (``T0 p x z_hat``) and :class:`~particles.fields.ConstantTorque`; time-dependent forces are re-evaluated at every t.
+        scheme: ``"upwind"`` (default; characteristic upwinding, order 1) or ``"central"`` (order 2).
+        L: truncation order >= 1 (``(L+1)^2`` coefficient fields).
     """
 
-    check_implementation = False  # compared explicitly in the tests
+    n_spatial = 3
+    rotates = False
+    evolve_methods = ("euler", "imex")
 
-    def __init__(self, fluid, *, L: int, kT: float, v0: float = 0.0, trap_stiffness: float = 0.0,
-                 trap_centre=(0.0, 0.0, 0.0), weight: float = 0.0, force=(0.0, 0.0, 0.0), T0: float = 0.0,
-                 torque=(0.0, 0.0, 0.0), scheme: str = "upwind"):
-        super().__init__()
+    def __init__(self, geometry, *, kT: float, v0: float = 0.0, omega: float = 0.0, fields=None, closure=None,
+                 scheme: str | None = None, L: int):
+        super().__init__(geometry, kT=kT, v0=v0, omega=omega, fields=fields, closure=closure, scheme=scheme)
+        from particles.fields import BottomHeavy, ConstantTorque
+
         self.L = _check_order(L)
         self.n_modes = (self.L + 1) ** 2
-        kT = float(kT)
-        if not (math.isfinite(kT) and kT > 0):
-            raise ValueError(f"kT must be a positive finite number (0 < kT < inf), got {kT!r}")
-        if scheme not in ("upwind", "central"):
-            raise ValueError(f"scheme must be 'upwind' or 'central', got {scheme!r}")
-        if not (math.isfinite(trap_stiffness) and trap_stiffness >= 0):
-            raise ValueError(f"trap_stiffness must be finite and >= 0, got {trap_stiffness!r}")
-        for name, val in (("v0", v0), ("weight", weight), ("T0", T0)):
-            if not math.isfinite(float(val)):
-                raise ValueError(f"{name} must be a finite number, got {val!r}")
-        vecs = {}
-        for name, val in (("trap_centre", trap_centre), ("force", force), ("torque", torque)):
-            arr = np.asarray(val, float)
-            if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name} must be a finite 3-vector, got {val!r}")
-            vecs[name] = arr
-        self.mu_t, self.mu_r = float(fluid.mu_t), float(fluid.mu_r)
-        self.kT, self.v0 = kT, float(v0)
-        self.D_t, self.D_r = kT * self.mu_t, kT * self.mu_r
-        self.k, self.weight, self.T0 = float(trap_stiffness), float(weight), float(T0)
-        self.centre, self.force, self.torque = vecs["trap_centre"], vecs["force"], vecs["torque"]
-        self.scheme = scheme
+        self.T0, self.torque = 0.0, np.zeros(3)
+        for f in self.field_parts():
+            if isinstance(f, BottomHeavy) and not f.time_dependent:
+                self.T0 += f.T0
+            elif isinstance(f, ConstantTorque) and not f.time_dependent:
+                self.torque = self.torque + f.torque
+            elif getattr(f, "angular_stiffness", 0.0) or (f.time_dependent and _has_torque(f)):
+                self._refuse_fields("forces of the position and the torques of BottomHeavy and ConstantTorque")
         self.couplings = coupling_matrices(self.L)
         cp = self.couplings
         self.angular = (self.D_r * cp.laplacian + self.mu_r * self.T0 * cp.heavy
@@ -423,37 +423,53 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
         if not isinstance(grid, pde.CartesianGrid) or grid.num_axes != 3:
             raise ValueError("grid must be a 3-axis pde.CartesianGrid over (x, y, z); use smolu.models.harmonic3d.make_grid")
 
-    def face_velocity(self, axis: int, xf) -> np.ndarray:
-        """``u = mu_T F_axis`` at the face positions ``xf`` along ``axis`` (the forces are separable)."""
-        f = -self.k * (np.asarray(xf, float) - self.centre[axis]) + self.force[axis]
-        if axis == 2:
-            f = f - self.weight
-        return self.mu_t * f
+    def face_velocity(self, grid, axis: int, t: float = 0.0) -> np.ndarray:
+        """``u = mu_T F_axis`` at the faces along ``axis`` at time t, the fields evaluated at every face of the axis
+        (orientation z_hat): ``(n_axis + 1,)`` when ``F_axis`` depends on ``r_axis`` only (separable, to 1e-12),
+        else ``(n_axis + 1, M)`` with M the cells of the other axes in C order (:meth:`separable` is False)."""
+        ax = list(grid.axes_coords)
+        lo, n, h = grid.axes_bounds[axis][0], grid.shape[axis], grid.discretization[axis]
+        ax[axis] = lo + h * np.arange(n + 1)
+        faces = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1)
+        f = np.moveaxis(self.forces_torques(faces, np.array([0.0, 0.0, 1.0]), t)[0][..., axis], axis, 0)
+        line = f.reshape(n + 1, -1)
+        scale = np.abs(line).max()
+        if np.any(np.abs(line - line[:, :1]) > 1e-12 * scale):
+            return self.mu_t * line
+        return self.mu_t * line[:, 0]
 
-    def face_matrices(self, grid, axis: int, scheme: str | None = None, diffusion: bool = True):
-        """``(M^L, M^R)``, each ``(n_axis + 1, N, N)``: the face flux ``Phi_f = M^L_f c_(f-1) + M^R_f c_f``
+    def separable(self, grid) -> bool:
+        """Whether every face velocity depends on its own axis only (the fused kernel's layout); a non-separable
+        force (e.g. a user :class:`particles.fields.Potential`) runs on the assembled sparse operator."""
+        d = self._data(grid)
+        return all(ml.ndim == 3 for ml, _ in d["faces"])
+
+    def face_matrices(self, grid, axis: int, scheme: str | None = None, diffusion: bool = True, t: float = 0.0):
+        """``(M^L, M^R)``, each ``(n_axis + 1, N, N)`` (``(n_axis + 1, M, N, N)`` for a non-separable force,
+        :meth:`face_velocity`): the face flux ``Phi_f = M^L_f c_(f-1) + M^R_f c_f``
         (not divided by h), with the translational diffusion unless ``diffusion=False``; zero on wall faces; on a
         periodic axis face n is face 0. ``scheme`` defaults to the equation's."""
         scheme = self.scheme if scheme is None else scheme
-        lo = grid.axes_bounds[axis][0]
-        n, h = grid.shape[axis], grid.discretization[axis]
+        h = grid.discretization[axis]
         per = grid.periodic[axis]
-        xf = lo + h * np.arange(n + 1)
-        u = self.face_velocity(axis, xf)
-        if per and self.k > 0:
+        u = self.face_velocity(grid, axis, t).copy()
+        from particles.fields import HarmonicTraps
+
+        if per and any(isinstance(f, HarmonicTraps) for f in self.field_parts()):
             raise ValueError("a harmonic trap needs no-flux walls on every axis (boundaries 'wall')")
         if per:
             u[-1] = u[0]
         a = self.couplings.A[axis]
         eye = np.eye(self.n_modes)
         if scheme == "central":
-            m = self.v0 * a[None] + u[:, None, None] * eye
+            m = self.v0 * a + u[..., None, None] * eye
             ml, mr = 0.5 * m, 0.5 * m
         else:
             lam, q = self._eig[axis]
-            s = self.v0 * lam[None, :] + u[:, None]
-            ml = np.einsum("ik,fk,jk->fij", q, np.maximum(s, 0.0), q)
-            mr = np.einsum("ik,fk,jk->fij", q, np.minimum(s, 0.0), q)
+            s = self.v0 * lam + u[..., None]
+            sub = "ik,fk,jk->fij" if u.ndim == 1 else "ik,fmk,jk->fmij"
+            ml = np.einsum(sub, q, np.maximum(s, 0.0), q)
+            mr = np.einsum(sub, q, np.minimum(s, 0.0), q)
             # exact zeros of the symmetry-blocked structure come out of eigh as ~1e-17: restore them
             for mm in (ml, mr):
                 mm[np.abs(mm) < 1e-14 * max(1.0, np.abs(s).max())] = 0.0
@@ -493,11 +509,9 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
                               "scheme may oscillate; refine the grid or use scheme='upwind'", stacklevel=4)
 
     def _max_speed(self, grid, axis):
-        lo = grid.axes_bounds[axis][0]
-        n, h = grid.shape[axis], grid.discretization[axis]
-        u = self.face_velocity(axis, lo + h * np.arange(n + 1))
+        u = self.face_velocity(grid, axis)
         lam = self._eig[axis][0]
-        return float(np.abs(self.v0 * lam[None, :] + u[:, None]).max())
+        return float(np.abs(self.v0 * lam[None, :] + u.reshape(-1)[:, None]).max())
 
     def angular_rate(self) -> float:
         """Smallest ``r`` with ``|1 + mu/r| <= 1`` for every eigenvalue mu of the angular matrix B: explicit Euler
@@ -510,13 +524,13 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
             self.__dict__["_angular_rate"] = float(np.max(np.abs(mu) ** 2 / (2 * np.abs(mu.real)), initial=0.0))
         return self.__dict__["_angular_rate"]
 
-    def advection_dt(self, grid) -> float:
+    def advection_dt(self, grid, state=None) -> float:
         """Explicit bound of the advective part alone, ``dt sum_a max|v0 lambda + u_a|/h_a <= 1`` (IMEX limit)."""
         self._data(grid)
         rate = sum(self._max_speed(grid, a) / grid.discretization[a] for a in range(3) if grid.shape[a] > 1)
         return 1.0 / rate if rate > 0 else math.inf
 
-    def stable_dt(self, grid) -> float:
+    def stable_dt(self, grid, state=None) -> float:
         """Largest explicit-Euler step: ``dt [sum_a (max|v0 lambda + u_a|/h_a + 2 D_T/h_a^2) + r_B] <= 1``
         (characteristic upwind bound per axis plus :meth:`angular_rate`)."""
         self._data(grid)
@@ -527,25 +541,38 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
                 rate += self._max_speed(grid, a) / h + 2 * self.D_t / h**2
         return 1.0 / rate
 
-    def matrix(self, grid) -> sp.csr_matrix:
-        """The whole linear operator as a sparse matrix on ``state.data.ravel()`` (numpy reference; cached)."""
+    def matrix(self, grid, t: float = 0.0) -> sp.csr_matrix:
+        """The whole linear operator (at time t) as a sparse matrix on ``state.data.ravel()`` (numpy reference;
+        cached for time-independent fields)."""
+        if self.time_dependent:
+            self._check_grid(grid)
+            return self._assemble(grid, [self.face_matrices(grid, a, t=t) for a in range(3)])
         d = self._data(grid)
         if "matrix" not in d:
             d["matrix"] = self._assemble(grid, d["faces"])
         return d["matrix"]
 
-    def _assemble(self, grid, faces):
-        """COO assembly: for every face f of every axis, cell L = f-1 loses ``Phi_f/h``, cell R = f gains it."""
+    def evolution_rate(self, state, t: float = 0.0):
+        """numpy reference: the sparse operator at ``t`` times the state."""
+        self._check_state(state)
+        out = state.copy()
+        out.data[...] = (self.matrix(state.grid, t) @ state.data.ravel()).reshape(state.data.shape)
+        return out
+
+    def _assemble(self, grid, faces, angular=None):
+        """COO assembly: for every face f of every axis, cell L = f-1 loses ``Phi_f/h``, cell R = f gains it (face
+        matrices per slab cell for a non-separable force)."""
+        angular = self.angular if angular is None else angular
         shape = tuple(grid.shape)
         ncell = int(np.prod(shape))
         n = self.n_modes
         cell = np.arange(ncell).reshape(shape)
         rows, cols, vals = [], [], []
-        bi, bj = np.nonzero(self.angular)
+        bi, bj = np.nonzero(angular)
         for r, s in zip(bi, bj):
             rows.append(r * ncell + cell.ravel())
             cols.append(s * ncell + cell.ravel())
-            vals.append(np.full(ncell, self.angular[r, s]))
+            vals.append(np.full(ncell, angular[r, s]))
         for axis in range(3):
             ml, mr = faces[axis]
             na, h = shape[axis], grid.discretization[axis]
@@ -555,91 +582,114 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
                 left = np.take(cell, (f - 1) % na, axis=axis).ravel()
                 right = np.take(cell, f % na, axis=axis).ravel()
                 for mat, src in ((ml[f], left), (mr[f], right)):
-                    ii, jj = np.nonzero(mat)
+                    ii, jj = np.nonzero(mat if mat.ndim == 2 else np.any(mat != 0, axis=0))
                     for r, s in zip(ii, jj):
-                        v = mat[r, s] / h
+                        v = mat[r, s] / h if mat.ndim == 2 else mat[:, r, s] / h
                         rows += [r * ncell + left, r * ncell + right]
                         cols += [s * ncell + src, s * ncell + src]
-                        vals += [np.full(left.size, -v), np.full(left.size, v)]
+                        vals += [np.broadcast_to(-v, left.shape), np.broadcast_to(v, left.shape)]
         m = n * ncell
         return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(m, m))
 
     # ------------------------------------------------------------------ py-pde interface
-    def _kernel_args(self, grid, part: str = "full"):
+    def _pack(self, grid, faces, ang):
+        """Packed operands of :func:`_rhs_parallel` for the face matrices ``faces`` and angular matrix ``ang``."""
+        bcols, bvals = _ell(ang)
+        args = [bcols, bvals]
+        for axis in range(3):
+            ml, mr = faces[axis]
+            h = grid.discretization[axis]
+            cols, vals = _ell(np.stack([ml, mr]) / h)
+            vl, vr = vals[0], vals[1]
+            if axis == 2:
+                vl, vr = np.ascontiguousarray(np.moveaxis(vl, 0, -1)), np.ascontiguousarray(np.moveaxis(vr, 0, -1))
+            args += [cols, vl, vr]
+        return tuple(args)
+
+    def _kernel_args(self, grid, part: str = "full", t=None):
         """Packed operands of :func:`_rhs_kernel`: the whole operator (``part="full"``) or only the upwinded
-        advection (``"advection"``, the explicit part of :meth:`evolve_imex`)."""
+        advection (``"advection"``, the explicit part of :meth:`evolve_imex`), at time t (cached when the fields
+        do not depend on it)."""
         d = self._data(grid)
+        if self.time_dependent and t is not None:
+            if part == "full":
+                faces, ang = [self.face_matrices(grid, a, t=t) for a in range(3)], self.angular
+            else:
+                faces = [self.face_matrices(grid, a, scheme="upwind", diffusion=False, t=t) for a in range(3)]
+                ang = np.zeros_like(self.angular)
+            return self._pack(grid, faces, ang)
         if part not in d:
             if part == "full":
                 faces, ang = d["faces"], self.angular
             else:
                 faces = [self.face_matrices(grid, a, scheme="upwind", diffusion=False) for a in range(3)]
                 ang = np.zeros_like(self.angular)
-            bcols, bvals = _ell(ang)
-            args = [bcols, bvals]
-            for axis in range(3):
-                ml, mr = faces[axis]
-                h = grid.discretization[axis]
-                cols, vals = _ell(np.stack([ml, mr]) / h)
-                vl, vr = vals[0], vals[1]
-                if axis == 2:
-                    vl, vr = np.ascontiguousarray(np.moveaxis(vl, 0, -1)), np.ascontiguousarray(np.moveaxis(vr, 0, -1))
-                args += [cols, vl, vr]
-            d[part] = tuple(args)
+            d[part] = self._pack(grid, faces, ang)
         return d[part]
 
     def make_evolution_rate(self, state, backend=None):
-        """Compiled right-hand side ``rhs(data, t)`` (fused numba kernel, parallel over x)."""
+        """Right-hand side ``rhs(data, t)``: the fused numba kernel (parallel over x for large states); compiled by
+        py-pde's numba backend (time-independent fields)."""
         self._check_state(state)
-        args = self._kernel_args(state.grid)
+        return super().make_evolution_rate(state, backend)
+
+    def _csr_rate(self, m):
+        m = m.tocsr()
+        m.sort_indices()
+        indptr, indices, values = m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.copy()
+        matvec = solvers.csr_matvec
 
         def rhs(data, t=0.0):
             out = np.empty_like(data)
-            _rhs_kernel(data, *args, out)
+            matvec(indptr, indices, values, data.ravel(), out.ravel())
             return out
 
         return rhs
 
-    def _advection_rate(self, grid):
-        args = self._kernel_args(grid, "advection")
+    def _advection_matrix(self, grid, t=0.0):
+        faces = [self.face_matrices(grid, a, scheme="upwind", diffusion=False, t=t) for a in range(3)]
+        return self._assemble(grid, faces, np.zeros_like(self.angular))
 
-        def rhs(data):
+    def _compiled_rate(self, grid, part: str = "full"):
+        if not self.separable(grid):  # the assembled operator: the fused kernel's layout is separable
+            return self._csr_rate(self.matrix(grid) if part == "full" else self._advection_matrix(grid))
+        b0, b1, x0, x1, x2, y0, y1, y2, z0, z1, z2 = self._kernel_args(grid, part)
+        big = self.n_modes * int(np.prod(grid.shape)) >= _PARALLEL_MIN_SIZE
+        kernel = _rhs_parallel if big else _rhs_serial  # chosen here: a global dispatch does not compile
+
+        def rhs(data, t=0.0):
             out = np.empty_like(data)
-            _rhs_kernel(data, *args, out)
+            kernel(data, b0, b1, x0, x1, x2, y0, y1, y2, z0, z1, z2, out)
+            return out
+
+        return rhs
+
+    def _rate(self, grid, t, part: str = "full"):
+        if not self.time_dependent:
+            return self._compiled_rate(grid, part)
+        if not self.separable(grid):
+            def rhs_sparse(data, t=0.0):
+                m = self.matrix(grid, t) if part == "full" else self._advection_matrix(grid, t)
+                return (m @ data.ravel()).reshape(data.shape)
+
+            return rhs_sparse
+        kernel_args = self._kernel_args
+
+        def rhs(data, t=0.0):
+            out = np.empty_like(data)
+            _rhs_kernel(data, *kernel_args(grid, part, t), out)
             return out
 
         return rhs
 
     # ------------------------------------------------------------------ solvers
     def validate_initial(self, state) -> None:
-        """Refuse non-finite coefficients and a negative density ``rho = sqrt(4 pi) c_00``."""
+        """Refuse non-finite coefficients and a negative density ``rho = sqrt(4 pi) c_00`` (beyond round-off)."""
         self._check_state(state)
-        if not np.all(np.isfinite(state.data)):
-            raise ValueError("initial state must be finite (a coefficient field holds NaN or inf)")
-        rho = state.data[0]
-        if np.any(rho < 0):
-            raise ValueError(f"initial density rho = sqrt(4 pi) c_00 must be non-negative; min is "
-                             f"{math.sqrt(4 * math.pi) * rho.min():.3g}")
+        super().validate_initial(state)
 
-    def evolve(self, state, t_range: float, dt: float):
-        """Explicit Euler with the compiled right-hand side up to exactly ``t_range`` (the step is shortened
-        to ``t_range / ceil(t_range/dt)``); refuses ``dt`` above :meth:`stable_dt`."""
-        self.validate_initial(state)
-        bound = self.stable_dt(state.grid)
-        if not (t_range > 0 and dt > 0):
-            raise ValueError(f"t_range and dt must be > 0, got t_range={t_range!r}, dt={dt!r}")
-        if dt > bound:
-            raise ValueError(f"dt = {dt:g} exceeds the explicit stability bound stable_dt = {bound:.4g} of this "
-                             "grid and PDE")
-        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
-        dt = t_range / n_steps
-        rhs = self.make_evolution_rate(state)
-        c = state.data.copy()
-        for _ in range(n_steps):
-            c += dt * rhs(c)
-        out = state.copy()
-        out.data[...] = c
-        return out
+    def _density_data(self, data):
+        return data[0]
 
     def _implicit_solver(self, grid, dt):
         """``(I - dt (D_T lap_h + B))^(-1)`` on data ``(N, nx, ny, nz)``. The FV Laplacian is diagonal in DCT-II
@@ -688,10 +738,10 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
 
         return solve
 
-    def evolve_imex(self, state, t_range: float, dt: float):
+    def evolve_imex(self, state, t_range: float, dt: float, *, t_start: float = 0.0):
         """IMEX Euler ``(I - dt (D_T lap_h + B)) c^(n+1) = c^n + dt L_A c^n``: translational diffusion and the
         whole angular operator B implicit (exact diagonalisation, no factorisation), the characteristic-upwind
-        advection L_A (self-propulsion and forces) explicit; both parts conserve mass, so does the step.
+        advection L_A (self-propulsion and forces, at t) explicit; both parts conserve mass, so does the step.
         Always upwinds L_A, whatever ``scheme`` (central explicit advection is unstable without the diffusion
         it treats implicitly). Refuses ``dt`` above :meth:`advection_dt`."""
         self.validate_initial(state)
@@ -702,13 +752,8 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
         if dt > bound:
             raise ValueError(f"dt = {dt:g} exceeds the advective stability bound advection_dt = {bound:.4g} of the "
                              "IMEX step")
-        n_steps = max(1, int(np.ceil(t_range / dt - 1e-9)))
-        dt = t_range / n_steps
-        l_adv = self._advection_rate(grid)
-        solve = self._implicit_solver(grid, dt)
-        c = state.data.copy()
-        for _ in range(n_steps):
-            c = solve(c + dt * l_adv(c))
+        l_adv = self._rate(grid, None, "advection")
+        c = solvers.imex_euler(l_adv, lambda h: self._implicit_solver(grid, h), state.data, t_start, t_range, dt)
         out = state.copy()
         out.data[...] = c
         return out
@@ -718,7 +763,7 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
         """Stationary state of total ``mass`` (a FieldCollection).
 
         ``method="direct"``: null vector of :meth:`matrix` with ``c_00`` pinned in one cell (its row replaced by
-        the identity, as :func:`smolu.numerics.fv.steady_state`), sparse LU (SuperLU). Fast for 1D- and 2D-like grids; a
+        the identity, as :func:`smolu.numerics.solvers.pinned_null_vector`), sparse LU (SuperLU). Fast for 1D- and 2D-like grids; a
         3D grid fills in badly (12^3 cells x 9 modes: 10 s, 16^3 x 9: 330 s).
         ``method="iterative"``: GMRES on ``tau S M c + e (m . c) = e``, where ``M`` is the operator (compiled
         kernel), ``S = (I - tau (D_T lap_h + B))^(-1)`` the exact inverse of the diffusive and angular part
@@ -732,6 +777,9 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
         """
         if method not in ("auto", "direct", "iterative"):
             raise ValueError(f"method must be 'auto', 'direct' or 'iterative', got {method!r}")
+        self._check_stationary()
+        if not (math.isfinite(mass) and mass > 0):
+            raise ValueError(f"mass must be positive and finite, got {mass!r}")
         self._check_grid(grid)
         shape = tuple(grid.shape)
         ncell = int(np.prod(shape))
@@ -739,14 +787,19 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
         if method == "auto":
             small = self.n_modes * ncell <= 4000 or sum(n > 4 for n in shape) <= 1
             method = "direct" if small else "iterative"
-        c = self._steady_direct(grid) if method == "direct" else self._steady_iterative(grid, tol, maxiter)
+        if method == "direct":
+            c, its = self._steady_direct(grid), 1
+        else:
+            c, its = self._steady_iterative(grid, tol, maxiter)
+        self.solver_info = {"method": method, "iterations": its,
+                            "residual": solvers.relative_residual(self.matrix(grid), c) if method == "direct" else tol}
         c = c.reshape((self.n_modes,) + shape)
         total = math.sqrt(4 * math.pi) * c[0].sum() * vol
         return make_state(grid, self.L, c * (mass / total))
 
     def _steady_direct(self, grid):
         shape = tuple(grid.shape)  # pinned: c_00 in the centre cell (the first prod(shape) entries are c_00)
-        return pinned_null_vector(self.matrix(grid), shape, cells=int(np.prod(shape)))
+        return solvers.pinned_null_vector(self.matrix(grid), shape, cells=int(np.prod(shape)))
 
     def _steady_iterative(self, grid, tol, maxiter):
         shape = tuple(grid.shape)
@@ -761,7 +814,7 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
         # than tau -> inf (146 vs 228 for the 24^3 trap of the tests)
         tau = side / speed if speed > 0 else (side**2 / self.D_t if side > 0 else 1 / self.D_r)
         solve = self._implicit_solver(grid, tau)
-        rhs = self.make_evolution_rate(make_state(grid, self.L))
+        rhs = self._compiled_rate(grid)
         m_w = math.sqrt(4 * math.pi) * vol  # mass = m_w sum(c_00)
         e = np.zeros(full)
         e[0] = 1.0 / (m_w * ncell)
@@ -770,25 +823,11 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
             c = v.reshape(full)
             return (tau * solve(rhs(c)) + e * (m_w * c[0].sum())).ravel()
 
-        op = spla.LinearOperator((size, size), matvec=apply, dtype=float)
-        count = [0]
-
-        def cb(_):
-            count[0] += 1
-
         restart = int(min(30, max(10, 5e8 / (8 * size))))  # Krylov basis of at most ~0.5 GB
-        c, info = spla.gmres(op, e.ravel(), x0=e.ravel(), rtol=tol, atol=0.0, restart=restart, maxiter=maxiter,
-                             callback=cb, callback_type="pr_norm")
-        if info != 0:
-            raise RuntimeError(f"GMRES did not reach the relative residual {tol:g} in {count[0]} iterations")
-        self.last_iterations = count[0]
-        return c
+        return solvers.gmres(apply, e.ravel(), e.ravel(), tol=tol, maxiter=maxiter, restart=restart)
 
     # ------------------------------------------------------------------ observables
-    def order_fields(self, state) -> dict:
-        """Orientational moments as fields on the grid: density ``rho = Int c dp`` (nx, ny, nz), polarisation
-        ``P_a = Int p_a c dp`` (3, nx, ny, nz), nematic ``Q_ab = Int (p_a p_b - delta_ab/3) c dp`` (3, 3, nx, ny, nz)
-        (zero for L = 1). From ``Int p_a Y_k = sqrt(4 pi) (A_a)_k0``, ``Int p_a p_b Y_k = sqrt(4 pi) (A_a A_b)_k0``."""
+    def _order_arrays(self, state):
         self._check_state(state)
         c = state.data
         a = self.couplings.A
@@ -797,24 +836,67 @@ class ABPHarmonic3D(LinearFV, pde.PDEBase):
         pol = s4 * np.tensordot(a[:, :, 0], c, axes=1)
         w2 = np.einsum("aks,bs->abk", a, a[:, :, 0])
         q = s4 * np.tensordot(w2, c, axes=1) - np.eye(3)[:, :, None, None, None] * rho / 3
-        return {"rho": rho, "polarisation": pol, "nematic": q}
+        return rho, pol, q
+
+    def order_fields(self, state) -> dict:
+        """Orientational moments as py-pde fields on the grid: ``density`` ``rho = Int c dp`` (ScalarField),
+        ``polarisation`` ``P_a = Int p_a c dp`` (VectorField, (3, nx, ny, nz)), ``nematic``
+        ``Q_ab = Int (p_a p_b - delta_ab/3) c dp`` (Tensor2Field, (3, 3, nx, ny, nz); zero for L = 1). From
+        ``Int p_a Y_k = sqrt(4 pi) (A_a)_k0``, ``Int p_a p_b Y_k = sqrt(4 pi) (A_a A_b)_k0``."""
+        rho, pol, q = self._order_arrays(state)
+        g = state.grid
+        return {"density": pde.ScalarField(g, rho), "polarisation": pde.VectorField(g, pol),
+                "nematic": pde.Tensor2Field(g, q)}
 
     def moments(self, state, centre=(0.0, 0.0, 0.0)) -> dict:
         """``mass``, ``x2``, ``y2``, ``z2``, ``r2``, ``x4``, ``r4``, ``r`` (mean |R|), ``r_dot_p`` and the mean
         orientation ``polar`` (3,) (``<p_z> = polar[2]``), about ``centre``."""
-        o = self.order_fields(state)
+        rho, pol, _ = self._order_arrays(state)
         grid = state.grid
         x, y, z = (q - c0 for q, c0 in zip(np.meshgrid(*grid.axes_coords, indexing="ij"), centre))
         vol = float(np.prod(grid.discretization))
-        w = o["rho"] * vol
+        w = rho * vol
         mass = float(w.sum())
         r2 = x**2 + y**2 + z**2
         avg = lambda f: float((w * f).sum() / mass)  # noqa: E731
-        pol = o["polarisation"] * vol
+        pol = pol * vol
         return {"mass": mass, "x2": avg(x**2), "y2": avg(y**2), "z2": avg(z**2), "r2": avg(r2), "x4": avg(x**4),
                 "r4": avg(r2**2), "r": avg(np.sqrt(r2)),
                 "r_dot_p": float((x * pol[0] + y * pol[1] + z * pol[2]).sum() / mass),
                 "polar": pol.reshape(3, -1).sum(axis=1) / mass}
+
+    # ------------------------------------------------------------------ states
+    def _particle_coords(self, positions, orientations):
+        return positions
+
+    def _make_state(self, grid, data):
+        """Isotropic state of density ``data`` (nx, ny, nz): ``c_00 = rho / sqrt(4 pi)``."""
+        c = np.zeros((self.n_modes,) + tuple(grid.shape))
+        c[0] = data / math.sqrt(4 * math.pi)
+        return make_state(grid, self.L, c)
+
+    def initial_state(self, grid, kind: str = "uniform", *, centre=None, width=None, positions=None,
+                      orientations=None, mass: float = 1.0):
+        """As :meth:`smolu.models.base.Model.initial_state` (uniform and gaussian states are isotropic in p); for
+        ``kind="ensemble"`` the coefficients ``c_lm`` of the cells are the histograms of the positions weighted by
+        ``Y_lm(p_i)`` (the projection of the particles' empirical density)."""
+        self._check_grid(grid)
+        if kind != "ensemble":
+            return super().initial_state(grid, kind, centre=centre, width=width, mass=mass)
+        if positions is None or orientations is None:
+            raise ValueError("kind='ensemble' needs positions (N, 3) and orientations (N, 3)")
+        if not (math.isfinite(mass) and mass > 0):
+            raise ValueError(f"mass must be positive and finite, got {mass!r}")
+        pos = np.asarray(positions, float).reshape(-1, 3)
+        ori = np.asarray(orientations, float).reshape(-1, 3)
+        ori = ori / np.linalg.norm(ori, axis=1, keepdims=True)
+        edges = [lo + h * np.arange(n + 1) for (lo, _), h, n in zip(grid.axes_bounds, grid.discretization, grid.shape)]
+        y = real_sph_harm(self.L, np.arccos(np.clip(ori[:, 2], -1, 1)), np.arctan2(ori[:, 1], ori[:, 0]))
+        c = np.array([np.histogramdd(pos, bins=edges, weights=yk)[0] for yk in y])
+        count = np.histogramdd(pos, bins=edges)[0].sum()
+        if not count > 0:
+            raise ValueError("no particle of the ensemble lies inside the grid")
+        return make_state(grid, self.L, c * (mass / (count * float(np.prod(grid.discretization)))))
 
     def orientation_density(self, state, theta, phi) -> np.ndarray:
         """``c(R, p)`` at the directions (theta, phi): shape ``shape(theta) + (nx, ny, nz)``."""

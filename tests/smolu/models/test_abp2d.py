@@ -5,6 +5,7 @@ import pde
 import pytest
 
 import particles
+import particles.fields as F
 from particles.exact import trap_moments
 from smolu.models.abp2d import ABP2D, make_grid
 
@@ -16,9 +17,12 @@ FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, 
 def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, periodic, rng):
     grid = make_grid((-3, 3), (-2, 2), (10, 8, 12), periodic=periodic)
     k = 0.0 if any(periodic) else 0.7
-    walls = {} if periodic[1] else dict(wall_stiffness=3.0, walls=(-1.5, 1.5), wall_torque=2.0)
-    eq = ABP2D(FLUID, kT=0.8, v0=1.3, omega=0.4, trap_stiffness=k, force=(0.2, -0.1), torque=0.3, scheme=scheme,
-               **walls)
+    fields = F.ConstantForce((0.2, -0.1, 0.0)) + F.ConstantTorque((0.0, 0.0, 0.3))
+    if k:
+        fields = fields + F.HarmonicTraps(k)
+    if not periodic[1]:
+        fields = fields + F.SoftWalls(3.0, -1.5, 1.5, axis=1, torque=2.0)
+    eq = ABP2D(FLUID, kT=0.8, v0=1.3, omega=0.4, fields=fields, scheme=scheme)
     state = pde.ScalarField(grid, rng.uniform(0.1, 1.0, size=grid.shape))
     ref = eq.evolution_rate(state).data
     rhs = eq.make_evolution_rate(state, backend=None)(state.data, 0.0)
@@ -28,7 +32,7 @@ def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, periodi
 
 def test_mass_conserved_over_many_steps(rng):
     grid = make_grid((-4, 4), (-4, 4), (16, 16, 12))
-    eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=1.0)
+    eq = ABP2D(FLUID, kT=1.0, v0=2.0, fields=F.HarmonicTraps(1.0))
     state = pde.ScalarField(grid, rng.uniform(0.0, 1.0, size=grid.shape))
     m0 = state.data.sum()
     dt = 0.9 * eq.stable_dt(grid)
@@ -43,12 +47,12 @@ def test_stationary_moments_in_trap_converge_to_exact():
     The error falls as h^2 (central scheme): halving h divides it by 4 (3.5..4.5 accepted), and the
     Richardson extrapolation (4 m_h/2 - m_h)/3 agrees with the exact value to 0.3 %."""
     v0, k = 1.0, 0.75
-    eq = ABP2D(FLUID, kT=1.0, v0=v0, trap_stiffness=k, scheme="central")
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, fields=F.HarmonicTraps(k), scheme="central")
     want = trap_moments(2, FLUID.mu_t, FLUID.mu_r, v0, FLUID.mu_t * k)
     got = []
     for n in (12, 24):
         grid = make_grid((-7, 7), (-7, 7), (n, n, n))
-        mo = ABP2D.moments(eq.steady_state(grid))
+        mo = eq.moments(eq.steady_state(grid))
         assert mo["mass"] == pytest.approx(1.0, rel=1e-12)
         got.append(mo)
     for key in ("r2", "r_dot_p"):
@@ -61,15 +65,15 @@ def test_stationary_moments_in_trap_converge_to_exact():
 def test_passive_steady_state_is_boltzmann():
     """<x^2> = kT/k, second order in h (Richardson extrapolation to 1e-4)."""
     k = 2.0
-    eq = ABP2D(FLUID, kT=1.0, trap_stiffness=k, scheme="central")
-    x2 = [ABP2D.moments(eq.steady_state(make_grid((-4, 4), (-4, 4), (n, n, 3))))["x2"] for n in (20, 40)]
+    eq = ABP2D(FLUID, kT=1.0, fields=F.HarmonicTraps(k), scheme="central")
+    x2 = [eq.moments(eq.steady_state(make_grid((-4, 4), (-4, 4), (n, n, 3))))["x2"] for n in (20, 40)]
     assert abs(x2[1] - 0.5) < abs(x2[0] - 0.5) / 3.5
     assert (4 * x2[1] - x2[0]) / 3 == pytest.approx(1.0 / k, rel=1e-4)
 
 
 def test_bad_input():
     grid = make_grid((-3, 3), (-3, 3), (8, 8, 8))
-    eq = ABP2D(FLUID, kT=1.0, v0=1.0, trap_stiffness=1.0)
+    eq = ABP2D(FLUID, kT=1.0, v0=1.0, fields=F.HarmonicTraps(1.0))
     state = pde.ScalarField(grid, 1.0)
     with pytest.raises(ValueError, match="exceeds the explicit stability bound"):
         eq.evolve(state, t_range=1.0, dt=10 * eq.stable_dt(grid))
@@ -105,7 +109,7 @@ def test_free_abp_mean_square_displacement():
         c0 = pde.ScalarField(grid, np.exp(-(x**2 + y**2) / (2 * 0.7**2)))
         out = eq.evolve(c0, t_range=t, dt=0.25 * eq.stable_dt(grid))
         want = msd_free(t, 2, FLUID.mu_t, FLUID.mu_r, v0)
-        return (ABP2D.moments(out)["r2"] - ABP2D.moments(c0)["r2"] - want) / want
+        return (eq.moments(out)["r2"] - eq.moments(c0)["r2"] - want) / want
 
     assert abs(msd_error(0.0, 12)) < 1e-5
     errs = [abs(msd_error(1.0, nt)) for nt in (12, 24, 48)]
@@ -122,7 +126,7 @@ def test_sedimentation_tail_decay_length_and_polar_order():
     v0, w = 2.0, 0.75
     tail = sedimentation_decay(2, FLUID.mu_t, FLUID.mu_r, v0, FLUID.mu_t * w)
     lam = tail.decay_length
-    eq = ABP2D(FLUID, kT=1.0, v0=v0, force=(0.0, -w), scheme="central")
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, fields=F.Gravity(w, direction=(0.0, -1.0, 0.0)), scheme="central")
     got = []
     for ny, nt in ((60, 16), (120, 32)):
         grid = make_grid((0, 1), (0, 12 * lam), (3, ny, nt), periodic=(True, False))
@@ -165,7 +169,7 @@ def test_imex_and_adaptive_stepping_match_fine_explicit_steps(rng):
     """IMEX Euler at 8x the explicit (diffusion-limited) bound and adaptive explicit Euler agree with small
     explicit steps to their first-order error; IMEX conserves mass to round-off."""
     grid = make_grid((-5, 5), (-5, 5), (60, 60, 12))
-    eq = ABP2D(FLUID, kT=1.0, v0=0.5, trap_stiffness=0.2)
+    eq = ABP2D(FLUID, kT=1.0, v0=0.5, fields=F.HarmonicTraps(0.2))
     x, y, _ = np.meshgrid(*grid.axes_coords, indexing="ij")
     c0 = pde.ScalarField(grid, np.exp(-(x**2 + y**2)))
     ref = eq.evolve(c0, t_range=1.0, dt=0.2 * eq.stable_dt(grid)).data
@@ -189,7 +193,7 @@ def test_imex_and_adaptive_stepping_match_fine_explicit_steps(rng):
 
 
 def test_under_resolved_grids_warn():
-    eq = ABP2D(FLUID, kT=1.0, v0=0.5, trap_stiffness=1.0)  # persistence length v0/D_R = 0.5
+    eq = ABP2D(FLUID, kT=1.0, v0=0.5, fields=F.HarmonicTraps(1.0))  # persistence length v0/D_R = 0.5
     with pytest.warns(UserWarning, match="does not resolve the persistence length"):
         eq.stable_dt(make_grid((-5, 5), (-5, 5), (8, 8, 16)))
     with pytest.warns(UserWarning, match="ntheta = 4 cannot resolve"):
@@ -203,7 +207,7 @@ def test_soft_wall_pressure_is_independent_of_wall_stiffness():
     v0 = 2.0
     ratios = {}
     for kw in (5.0, 20.0):
-        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central", wall_stiffness=kw, walls=(3.0, 27.0))
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central", fields=F.SoftWalls(kw, 3.0, 27.0, axis=1))
         got = []
         for ny, nt in ((150, 16), (300, 32)):
             grid = make_grid((0, 1), (0, 30), (3, ny, nt), periodic=(True, False))
@@ -213,8 +217,8 @@ def test_soft_wall_pressure_is_independent_of_wall_stiffness():
             assert eq.soft_wall_pressure(c, "y_high") == pytest.approx(eq.soft_wall_pressure(c), rel=1e-10)
         ratios[kw] = (4 * got[1] - got[0]) / 3
         assert ratios[kw] == pytest.approx(1.0, abs=1e-4)
-    with pytest.raises(ValueError, match="soft walls need walls"):
-        ABP2D(FLUID, kT=1.0, wall_stiffness=1.0)
+    with pytest.raises(ValueError, match="low < high"):
+        ABP2D(FLUID, kT=1.0, fields=F.SoftWalls(1.0, 27.0, 3.0))
 
 
 def test_torque_exerting_wall_breaks_the_pressure_sum_rule():
@@ -224,7 +228,7 @@ def test_torque_exerting_wall_breaks_the_pressure_sum_rule():
     grid = make_grid((0, 1), (0, 30), (3, 300, 32), periodic=(True, False))
     ratio = {}
     for gamma in (0.0, 3.0):
-        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central", wall_stiffness=5.0, walls=(3.0, 27.0), wall_torque=gamma)
+        eq = ABP2D(FLUID, kT=1.0, v0=v0, scheme="central", fields=F.SoftWalls(5.0, 3.0, 27.0, axis=1, torque=gamma))
         c = eq.steady_state(grid)
         rho_b = c.data[0, 150].sum() * grid.discretization[2]
         ratio[gamma] = eq.soft_wall_pressure(c) / (rho_b * (eq.D_t + v0**2 / (2 * eq.D_r)) / eq.mu_t)
@@ -236,14 +240,15 @@ def test_order_fields_of_a_trapped_active_gas():
     """Polarisation points outwards in a trap (swimmers at the rim face out); its first moment
     Int r.P d^2r equals <r.p> (exact v0/(kappa + D_R)); the nematic tensor is traceless."""
     v0, k = 1.0, 0.75
-    eq = ABP2D(FLUID, kT=1.0, v0=v0, trap_stiffness=k, scheme="central")
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, fields=F.HarmonicTraps(k), scheme="central")
     grid = make_grid((-7, 7), (-7, 7), (28, 28, 24))
     f = eq.steady_state(grid)
-    o = ABP2D.order_fields(f)
+    o = {k: v.data for k, v in eq.order_fields(f).items()}
+    o["rho"] = o["density"]
     x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
     r_dot_P = x * o["polarisation"][0] + y * o["polarisation"][1]
     dxdy = grid.discretization[0] * grid.discretization[1]
-    assert (r_dot_P * dxdy).sum() == pytest.approx(ABP2D.moments(f)["r_dot_p"], rel=1e-12)
+    assert (r_dot_P * dxdy).sum() == pytest.approx(eq.moments(f)["r_dot_p"], rel=1e-12)
     assert (r_dot_P * dxdy).sum() == pytest.approx(v0 / (FLUID.mu_t * k + FLUID.mu_r), rel=0.01)
     rim = (x**2 + y**2 > 1) & (o["rho"] > 1e-3 * o["rho"].max())
     assert np.all(r_dot_P[rim] > 0)
@@ -257,7 +262,7 @@ def test_steady_currents_in_a_trap(omega):
     omega): a net azimuthal current whose sense follows omega. The radial current vanishes in the
     continuum; on the square grid it is an O(h^2) artefact (1e-4 of v0 here)."""
     v0 = 1.5
-    eq = ABP2D(FLUID, kT=1.0, v0=v0, omega=omega, trap_stiffness=0.75, scheme="central")
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, omega=omega, fields=F.HarmonicTraps(0.75), scheme="central")
     grid = make_grid((-6, 6), (-6, 6), (30, 30, 24))
     j = eq.flux_field(eq.steady_state(grid))
     x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")

@@ -6,6 +6,7 @@ import pde
 import pytest
 
 import particles
+import particles.fields as F
 from smolu.models.abp2d import ABP2D, make_grid
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_T = 4/3, mu_R = 1
@@ -18,11 +19,12 @@ def _state(grid, mass=20.0, seed=0):
     return pde.ScalarField(grid, c * mass / (c.sum() * np.prod(grid.discretization)))
 
 
-@pytest.mark.parametrize("closure, kw", [("mean_field", {"slip": {"V2s": -1.0, "V3t": 0.5}, "torque": 0.3}),
-                                         ("excluded_volume", {"slip": {"V3s": 0.4}, "wall_stiffness": 2.0,
-                                                              "walls": (-4.0, 4.0), "wall_torque": 1.0}),
+@pytest.mark.parametrize("closure, kw", [("mean_field", {"slip": {"V2s": -1.0, "V3t": 0.5},
+                                                         "fields": F.ConstantTorque((0.0, 0.0, 0.3))}),
+                                         ("excluded_volume", {"slip": {"V3s": 0.4},
+                                                              "fields": F.SoftWalls(2.0, -4.0, 4.0, axis=1, torque=1.0)}),
                                          ("effective_speed", {}),
-                                         ("oriented", {"slip": {"V2s": 0.8}, "torque": 0.2})])
+                                         ("oriented", {"slip": {"V2s": 0.8}, "fields": F.ConstantTorque((0.0, 0.0, 0.2))})])
 def test_compiled_rhs_equals_sparse_reference(closure, kw):
     """Both layouts of the pair fields: (x, y) and, for an orientation-resolved g(r, cos), (x, y, theta)."""
     from closures import registry
@@ -35,21 +37,23 @@ def test_compiled_rhs_equals_sparse_reference(closure, kw):
         cl = registry.Tabulated(r, 1 + 0.6 * np.exp(-r[:, None] / 2) * cos[None, :], steric="none", cos=cos)
     else:
         cl = registry.get(closure, **({"rho_star": 1.5} if closure == "effective_speed" else {}))
-    eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.5, closure=cl, **kw)
+    kw = dict(kw)
+    kw["fields"] = F.HarmonicTraps(0.5) + kw["fields"] if "fields" in kw else F.HarmonicTraps(0.5)
+    eq = ABP2D(FLUID, kT=1.0, v0=2.0, closure=cl, **kw)
     fast = eq.make_evolution_rate(state, None)(state.data, 0.0)
     ref = eq.evolution_rate(state).data
     assert np.abs(fast - ref).max() < 1e-12 * np.abs(ref).max()
     assert abs(fast.sum()) < 1e-12 * np.abs(fast).sum()
     one_body = {k: v for k, v in kw.items() if k != "slip"}
-    lin = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.5, **one_body).evolution_rate(state).data
+    lin = ABP2D(FLUID, kT=1.0, v0=2.0, **one_body).evolution_rate(state).data
     assert np.abs(ref - lin).max() > 1e-3 * np.abs(lin).max()  # the two-body term is really there
 
 
 def test_ideal_closure_is_the_one_body_equation():
     grid = make_grid((-6, 6), (-6, 6), (12, 12, 8))
     state = _state(grid)
-    a = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.5, closure="ideal")
-    b = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.5)
+    a = ABP2D(FLUID, kT=1.0, v0=2.0, fields=F.HarmonicTraps(0.5), closure="ideal")
+    b = ABP2D(FLUID, kT=1.0, v0=2.0, fields=F.HarmonicTraps(0.5))
     assert not a.nonlinear
     assert np.array_equal(a.make_evolution_rate(state, None)(state.data), b.make_evolution_rate(state, None)(state.data))
 
@@ -57,7 +61,7 @@ def test_ideal_closure_is_the_one_body_equation():
 def test_mass_conserved_with_pair_term():
     grid = make_grid((-6, 6), (-6, 6), (16, 16, 8))
     state = _state(grid)
-    eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.5, closure="mean_field", slip={"V2s": 1.0})
+    eq = ABP2D(FLUID, kT=1.0, v0=2.0, fields=F.HarmonicTraps(0.5), closure="mean_field", slip={"V2s": 1.0})
     dt = 0.5 * eq.stable_dt(grid, state.data)
     out = eq.evolve(state, 400 * dt, dt)
     assert abs(out.integral / state.integral - 1) < 1e-12
@@ -68,7 +72,7 @@ def test_passive_trap_steady_state_keeps_boltzmann():
     """Passive spheres: hydrodynamics leaves the equilibrium (Boltzmann) density unchanged; the Picard steady
     state with mean-field HI equals the one-body one up to the grid's O(h^2) imbalance of f - kT grad rho
     (central scheme: the difference falls ~4x when h halves; 3.1e-4 at n = 32)."""
-    kw = dict(kT=1.0, v0=0.0, trap_stiffness=1.0, scheme="central")
+    kw = dict(kT=1.0, v0=0.0, fields=F.HarmonicTraps(1.0), scheme="central")
     diffs = []
     for n in (16, 32):
         grid = make_grid((-5, 5), (-5, 5), (n, n, 4))
@@ -83,14 +87,14 @@ def test_active_trap_steady_state_with_hydrodynamics():
     """Active spheres in a trap: the Picard fixed point is a stationary state of the nonlinear equation
     (residual at round-off of the operator), and mean-field HI changes the spread of the cloud."""
     grid = make_grid((-7, 7), (-7, 7), (24, 24, 12))
-    kw = dict(kT=1.0, v0=2.0, trap_stiffness=0.75)
+    kw = dict(kT=1.0, v0=2.0, fields=F.HarmonicTraps(0.75))
     eq = ABP2D(FLUID, closure="mean_field", **kw)
     ss = eq.steady_state(grid, mass=3.0, tol=1e-9)
     res = eq.evolution_rate(ss).data
     scale = np.abs(eq.matrix(grid, ss.data)).max() * ss.data.max()
     assert np.abs(res).max() < 1e-9 * scale
-    r2_hyd = ABP2D.moments(ss)["r2"]
-    r2_lin = ABP2D.moments(ABP2D(FLUID, **kw).steady_state(grid, mass=3.0))["r2"]
+    r2_hyd = eq.moments(ss)["r2"]
+    r2_lin = eq.moments(ABP2D(FLUID, **kw).steady_state(grid, mass=3.0))["r2"]
     # the trap's inward force density drives an in-plane converging flow (the fluid escapes in z): it
     # compresses the cloud (6.5 % in <r^2> at 3 particles in this trap)
     assert r2_hyd < 0.97 * r2_lin
@@ -123,7 +127,7 @@ def test_bad_input():
         ABP2D(FLUID, kT=1.0, slip={"V2s": 1.0})
     grid = make_grid((-6, 6), (-6, 6), (12, 12, 8))
     state = _state(grid)
-    eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.5, closure="mean_field")
+    eq = ABP2D(FLUID, kT=1.0, v0=2.0, fields=F.HarmonicTraps(0.5), closure="mean_field")
     with pytest.raises(ValueError, match="stability bound"):
         eq.evolve(state, 1.0, 2 * eq.stable_dt(grid, state.data))
     with pytest.raises(ValueError, match="trackers"):
@@ -136,11 +140,14 @@ def test_anderson_and_picard_reach_the_same_steady_state():
     from closures import registry
 
     grid = make_grid((-7, 7), (-7, 7), (16, 16, 8))
-    eq = ABP2D(FLUID, kT=1.0, v0=2.0, trap_stiffness=0.75, closure=registry.get("mean_field", n_particles=3))
+    eq = ABP2D(FLUID, kT=1.0, v0=2.0, fields=F.HarmonicTraps(0.75), closure=registry.get("mean_field", n_particles=3))
     a = eq.steady_state(grid, mass=3.0, tol=1e-11)
+    a_info = dict(eq.solver_info)
     p = eq.steady_state(grid, mass=3.0, tol=1e-11, method="picard")
+    p_info = dict(eq.solver_info)
     assert np.abs(a.data - p.data).max() < 1e-8 * a.data.max()
-    assert a.picard_iterations < p.picard_iterations
+    assert a_info["iterations"] < p_info["iterations"]
+    assert (a_info["method"], p_info["method"]) == ("anderson", "picard")
     assert abs(a.integral - 3.0) < 1e-10
     with pytest.raises(ValueError, match="method"):
         eq.steady_state(grid, method="newton")

@@ -7,6 +7,7 @@ import pde
 import pytest
 
 import particles
+import particles.fields as F
 from particles.fields import SphericalConfinement
 from smolu.models.dipoles3d import ConfinedDipoles3D, make_confinement_grid
 
@@ -16,8 +17,12 @@ CONF = SphericalConfinement(4.0, 2.0)  # smooth: U = (k_c/2)(r - R)^2 beyond R =
 N_PART = 20.0  # particles in the cloud (volume fraction N b^3/R^3 ~ 0.3)
 
 
+def _fields(confinement=CONF, weight=0.0):
+    return confinement + F.Gravity(weight) if weight else confinement
+
+
 def _model(**kw):
-    kw.setdefault("confinement", CONF)
+    kw["fields"] = _fields(kw.pop("confinement", CONF), kw.pop("weight", 0.0))
     return ConfinedDipoles3D(FLUID, kT=1.0, **kw)
 
 
@@ -73,7 +78,7 @@ def test_pair_velocity_of_one_particle_is_the_two_sphere_motion():
     at other cells is the receiver's rigid-body motion in the two-sphere problem (mobility + 2s, 3s, 4a slip)."""
     slip = {"V2s": -0.7, "V3s": 0.9, "V4a": 1.5}
     conf = SphericalConfinement(2.0, 3.0)
-    eq = ConfinedDipoles3D(FLUID, kT=1e-12, confinement=conf, weight=0.4, slip=slip, supersample=1)
+    eq = ConfinedDipoles3D(FLUID, kT=1e-12, fields=_fields(conf, 0.4), slip=slip, supersample=1)
     grid = make_confinement_grid(5.0, 10)
     xc = grid.axes_coords[0]
     i0 = (7, 3, 8)
@@ -118,15 +123,15 @@ def test_passive_steady_state_is_boltzmann():
 
 
 def test_contractile_is_oblate_extensile_prolate_no_slip_isotropic(clouds):
-    aniso = {k: ConfinedDipoles3D.moments(clouds[k][1])["anisotropy"] for k in ("none", "contractile", "extensile")}
+    aniso = {k: clouds[k][0].moments(clouds[k][1])["anisotropy"] for k in ("none", "contractile", "extensile")}
     assert aniso["none"] == pytest.approx(1.0, abs=1e-10)  # the cubic grid's symmetry: exact
     assert aniso["contractile"] < 0.85
     assert aniso["extensile"] > 1.2
     for k in ("none", "contractile", "extensile"):
-        m = ConfinedDipoles3D.moments(clouds[k][1])
+        m = clouds[k][0].moments(clouds[k][1])
         assert m["mass"] == pytest.approx(N_PART, rel=1e-10)
         assert m["x2"] == pytest.approx(m["y2"], rel=1e-3)  # axisymmetric about p = z
-        assert np.abs(m["mean"]).max() < 1e-6
+        assert np.abs([m["mean_x"], m["mean_y"], m["mean_z"]]).max() < 1e-6
 
 
 def test_chiral_4a_only_rotates_and_leaves_the_cloud_isotropic(clouds):
@@ -136,7 +141,7 @@ def test_chiral_4a_only_rotates_and_leaves_the_cloud_isotropic(clouds):
     eq, st = clouds["chiral"]
     passive = clouds["none"][1].data
     assert np.abs(st.data - passive).max() < 2e-3 * passive.max()
-    assert ConfinedDipoles3D.moments(st)["anisotropy"] == pytest.approx(1.0, abs=2e-3)
+    assert eq.moments(st)["anisotropy"] == pytest.approx(1.0, abs=2e-3)
     U = eq.pair_velocity(st.data, grid) - clouds["none"][0].pair_velocity(passive, grid)
     X = np.stack(np.meshgrid(*grid.axes_coords, indexing="ij"))
     ephi = np.stack([-X[1], X[0], 0 * X[0]])
@@ -152,7 +157,7 @@ def test_pressure_of_one_particle_equals_particle_core():
     """rho = one particle in one cell: the quadrature equals particles.Unbounded.pressure of one sphere with the
     same body force and slip (2s and 3s make pressure; 4a none) at points of a sphere."""
     slip = {"V2s": -0.7, "V3s": 0.9, "V4a": 1.5}
-    eq = ConfinedDipoles3D(FLUID, kT=1.0, confinement=SphericalConfinement(2.0, 3.0), weight=0.4, slip=slip)
+    eq = ConfinedDipoles3D(FLUID, kT=1.0, fields=_fields(SphericalConfinement(2.0, 3.0), 0.4), slip=slip)
     grid = make_confinement_grid(5.0, 10)
     xc = grid.axes_coords[0]
     i0 = (7, 3, 8)
@@ -177,7 +182,7 @@ def test_sphere_pressure_of_a_centred_particle():
     """One particle at the centre with weight w: p(theta) on |r| = a is exactly
     -w cos/(4 pi a^2) + 5 eta b^2 V2s (cos^2 - 1/3)/a^3 + (35/24) eta b^3 V3s (cos^3 - 3 cos/5)/a^4."""
     v2s, v3s, w, a = 1.3, -0.8, 0.5, 2.5
-    eq = ConfinedDipoles3D(FLUID, kT=1.0, confinement=CONF, weight=w, slip={"V2s": v2s, "V3s": v3s})
+    eq = ConfinedDipoles3D(FLUID, kT=1.0, fields=_fields(CONF, w), slip={"V2s": v2s, "V3s": v3s})
     grid = make_confinement_grid(3.0, 9)  # odd: a cell centre at the origin
     rho = np.zeros(grid.shape)
     rho[4, 4, 4] = 1.0 / np.prod(grid.discretization)
@@ -239,14 +244,14 @@ def test_paper_form_confinement_closes_the_outer_cells():
     asserted: next to the staircase of closed cells the face forces are huge and the discrete state is not
     Boltzmann, an error that does not fall with h; docstring of smolu.models.dipoles3d.)"""
     conf = SphericalConfinement(3.0, 1.0, r_max=4.5, form="paper")
-    eq = ConfinedDipoles3D(FLUID, kT=1.0, confinement=conf, closure=None, scheme="upwind")
+    eq = ConfinedDipoles3D(FLUID, kT=1.0, fields=conf, closure=None, scheme="upwind")
     grid = make_confinement_grid(5.0, 16)
     st = eq.steady_state(grid, mass=N_PART)
     X = np.stack(np.meshgrid(*grid.axes_coords, indexing="ij"))
     r = np.linalg.norm(X, axis=0)
     assert np.all(st.data[r >= 4.5] == 0)
     assert st.data[r < 2.8].min() > 0.5 * st.data.max()
-    assert ConfinedDipoles3D.moments(st)["mass"] == pytest.approx(N_PART, rel=1e-12)
+    assert eq.moments(st)["mass"] == pytest.approx(N_PART, rel=1e-12)
 
 
 @pytest.mark.slow
@@ -260,7 +265,7 @@ def test_anisotropy_and_pressure_converge_with_the_grid():
         grid = make_confinement_grid(6.0, n)
         eq = _model(slip={"V2s": 1.0})
         st = eq.steady_state(grid, mass=N_PART)
-        ani.append(ConfinedDipoles3D.moments(st)["anisotropy"])
+        ani.append(eq.moments(st)["anisotropy"])
         pre.append(np.diff(eq.sphere_pressure(st, th, radius=8.0, n_phi=8, part="active", supersample=1))[0])
     ani, pre = np.array(ani), np.array(pre)
     assert abs(ani[2] - ani[1]) < 0.01 * ani[2]
@@ -270,9 +275,9 @@ def test_anisotropy_and_pressure_converge_with_the_grid():
 
 def test_bad_input():
     with pytest.raises(ValueError, match="kT"):
-        ConfinedDipoles3D(FLUID, kT=0.0, confinement=CONF)
+        ConfinedDipoles3D(FLUID, kT=0.0, fields=CONF)
     with pytest.raises(ValueError, match="SphericalConfinement"):
-        ConfinedDipoles3D(FLUID, kT=1.0, confinement=4.0)
+        ConfinedDipoles3D(FLUID, kT=1.0, fields=F.Gravity(1.0))
     with pytest.raises(ValueError, match="unknown slip"):
         _model(slip={"V1s": 1.0})
     with pytest.raises(ValueError, match="hydrodynamic closure"):

@@ -5,6 +5,7 @@ import pde
 import pytest
 
 import particles
+import particles.fields as F
 from smolu.models.fixed3d import ABPFixed3D
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_T = 4/3
@@ -14,7 +15,7 @@ def test_trapped_fixed_swimmer_is_a_shifted_gaussian():
     """Fixed p: the steady state is Gaussian about R_0 + v0 p/(mu_T k) with variance kT/k per axis."""
     k, v0 = 1.5, 1.0
     p = np.array([0.6, 0.0, 0.8])
-    eq = ABPFixed3D(FLUID, kT=1.0, v0=v0, orientation=p, trap_stiffness=k)
+    eq = ABPFixed3D(FLUID, kT=1.0, v0=v0, orientation=p, fields=F.HarmonicTraps(k))
     out = []
     for n in (16, 32):
         grid = pde.CartesianGrid([(-4, 4)] * 3, [n] * 3)
@@ -28,7 +29,7 @@ def test_trapped_fixed_swimmer_is_a_shifted_gaussian():
 def test_fixed_upward_swimmers_sediment_with_decay_length_DT_over_vs_minus_v0(v0):
     """Bottom-heavy limit: p = z, net drift v0 - mu_T w: rho(z) ~ exp(-z (mu_T w - v0)/D_T)."""
     w = 0.75
-    eq = ABPFixed3D(FLUID, kT=1.0, v0=v0, weight=w)
+    eq = ABPFixed3D(FLUID, kT=1.0, v0=v0, fields=F.Gravity(w))
     lengths = []
     for nz in (60, 120):
         grid = pde.CartesianGrid([(0, 1), (0, 1), (0, 15)], [3, 3, nz], periodic=[True, True, False])
@@ -43,5 +44,5 @@ def test_fixed_upward_swimmers_sediment_with_decay_length_DT_over_vs_minus_v0(v0
 def test_bad_input():
     with pytest.raises(ValueError, match="orientation must be a non-zero"):
         ABPFixed3D(FLUID, kT=1.0, orientation=(0, 0, 0))
-    with pytest.raises(ValueError, match="trap_stiffness and weight must be"):
-        ABPFixed3D(FLUID, kT=1.0, weight=-1.0)
+    with pytest.raises(ValueError, match="weight must be"):
+        ABPFixed3D(FLUID, kT=1.0, fields=F.Gravity(-1.0))

@@ -12,6 +12,7 @@ from scipy.optimize import brentq
 from scipy.special import spherical_in
 
 import particles
+import particles.fields as F
 from particles.exact import angular_ground_eigenvalue, msd_free, sedimentation_decay, trap_moments
 from smolu.models.harmonic3d import (ABPHarmonic3D, coupling_matrices, coupling_matrices_quadrature, make_grid, make_state,
                               mode_index, modes, project_orientation, real_sph_harm)
@@ -24,6 +25,22 @@ COLUMN = ("periodic", "periodic", "wall")  # 1D-in-space problems: one periodic 
 
 def _column(height, nz):
     return make_grid(((0, 1), (0, 1), (0, height)), (1, 1, nz), COLUMN)
+
+
+def _fields(trap_stiffness=0.0, trap_centre=(0.0, 0.0, 0.0), weight=0.0, force=None, T0=0.0, torque=None):
+    """The former scalar keywords as particles.fields (trap + constant force + gravity, bottom heaviness, torque)."""
+    parts = []
+    if trap_stiffness:
+        parts.append(F.HarmonicTraps(trap_stiffness, trap_centre))
+    if force is not None:
+        parts.append(F.ConstantForce(force))
+    if weight:
+        parts.append(F.Gravity(weight))
+    if T0:
+        parts.append(F.BottomHeavy(T0))
+    if torque is not None:
+        parts.append(F.ConstantTorque(torque))
+    return sum(parts[1:], parts[0]) if parts else None
 
 
 def _isotropic(grid, L, rho):
@@ -92,7 +109,7 @@ def test_bottom_heavy_orientation_is_boltzmann():
     beta = T0 / kT
     errs = []
     for L in (4, 8, 12):
-        eq = ABPHarmonic3D(FLUID, L=L, kT=kT, T0=T0)
+        eq = ABPHarmonic3D(FLUID, L=L, kT=kT, fields=_fields(T0=T0))
         null = sla.null_space(eq.angular)
         assert null.shape[1] == 1
         c = null[:, 0] / null[0, 0]
@@ -125,7 +142,7 @@ def test_homogeneous_relaxation_and_rotation_by_a_constant_torque():
     assert np.abs(out.data.ravel() - decay * c0).max() > 1e-3  # the Euler error is visible: the check is sharp
 
     tz = 1.7
-    rot = ABPHarmonic3D(FLUID, L=L, kT=0.9, torque=(0.0, 0.0, tz))
+    rot = ABPHarmonic3D(FLUID, L=L, kT=0.9, fields=_fields(torque=(0.0, 0.0, tz)))
     got = sla.expm(t * rot.matrix(grid).toarray()) @ c0
     want = decay * c0
     for l, m in modes(L):
@@ -136,7 +153,7 @@ def test_homogeneous_relaxation_and_rotation_by_a_constant_torque():
             assert got[mode_index(l, m)] == pytest.approx(want_a, abs=1e-13)
             assert got[mode_index(l, -m)] == pytest.approx(want_b, abs=1e-13)
     tx = -0.9
-    rot = ABPHarmonic3D(FLUID, L=L, kT=0.9, torque=(tx, 0.0, 0.0))
+    rot = ABPHarmonic3D(FLUID, L=L, kT=0.9, fields=_fields(torque=(tx, 0.0, 0.0)))
     got = sla.expm(t * rot.matrix(grid).toarray()) @ c0
     p0 = c0[[mode_index(1, 1), mode_index(1, -1), mode_index(1, 0)]]  # (x, y, z) components of the polarisation
     ang = FLUID.mu_r * tx * t
@@ -152,8 +169,8 @@ def test_homogeneous_relaxation_and_rotation_by_a_constant_torque():
 def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, boundaries, rng):
     grid = make_grid(((-3, 3), (-2, 2), (0, 4)), (6, 5, 7), boundaries)
     k = 0.0 if "periodic" in boundaries else 0.7
-    eq = ABPHarmonic3D(FLUID, L=3, kT=0.8, v0=1.3, trap_stiffness=k, weight=0.4, force=(0.2, -0.1, 0.3), T0=1.1,
-                       torque=(0.3, -0.2, 0.5), scheme=scheme)
+    eq = ABPHarmonic3D(FLUID, L=3, kT=0.8, v0=1.3, scheme=scheme,
+                       fields=_fields(trap_stiffness=k, weight=0.4, force=(0.2, -0.1, 0.3), T0=1.1, torque=(0.3, -0.2, 0.5)))
     state = make_state(grid, 3, rng.uniform(-1, 1, size=(16,) + grid.shape))
     ref = eq.evolution_rate(state).data
     rhs = eq.make_evolution_rate(state, backend=None)(state.data, 0.0)
@@ -163,8 +180,8 @@ def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, boundar
 
 def test_mass_conserved_over_many_steps(rng):
     grid = make_grid(((-3, 3), (-3, 3), (0, 5)), (8, 8, 10))
-    eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=1.0, trap_stiffness=0.5, trap_centre=(0, 0, 2.5), weight=0.5, T0=1.5,
-                       torque=(0.2, 0.0, 0.4))
+    eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=1.0,
+                       fields=_fields(trap_stiffness=0.5, trap_centre=(0, 0, 2.5), weight=0.5, T0=1.5, torque=(0.2, 0.0, 0.4)))
     d = np.zeros((9,) + grid.shape)
     d[0] = rng.uniform(0.5, 1.0, size=grid.shape)
     d[1:] = 0.05 * rng.normal(size=(8,) + grid.shape)
@@ -180,7 +197,8 @@ def test_mass_conserved_over_many_steps(rng):
 def test_stable_dt_bounds_the_spectrum(scheme):
     """Every eigenvalue mu of the full operator satisfies |1 + dt mu| <= 1 at dt = stable_dt (explicit Euler is
     stable), and the bound is not more than 4x conservative (some mode is unstable at 4 stable_dt)."""
-    cases = [dict(v0=1.0, trap_stiffness=0.5), dict(v0=2.0, trap_stiffness=1.0, T0=5.0, torque=(1.0, 0.5, 0.0))]
+    cases = [dict(v0=1.0, fields=_fields(trap_stiffness=0.5)),
+             dict(v0=2.0, fields=_fields(trap_stiffness=1.0, T0=5.0, torque=(1.0, 0.5, 0.0)))]
     for kw in cases:
         eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, scheme=scheme, **kw)
         grid = make_grid(((-2, 2),) * 3, (3, 3, 4))
@@ -193,8 +211,8 @@ def test_stable_dt_bounds_the_spectrum(scheme):
 def test_iterative_steady_state_equals_direct():
     """GMRES with the exact diffusion+angular inverse as preconditioner and LU with a pinned cell give the same
     null vector (1e-9 of its maximum); the residual of the operator is at round-off."""
-    eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=1.5, trap_stiffness=1.0, T0=1.0, torque=(0.0, 0.3, 0.0),
-                       scheme="upwind")
+    eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=1.5, scheme="upwind",
+                       fields=_fields(trap_stiffness=1.0, T0=1.0, torque=(0.0, 0.3, 0.0)))
     grid = make_grid(((-4, 4),) * 3, (8, 8, 8))
     a = eq.steady_state(grid, method="direct")
     b = eq.steady_state(grid, method="iterative", tol=1e-12)
@@ -208,7 +226,7 @@ def test_imex_matches_fine_explicit_steps():
     explicit bound: first order in dt against fine explicit steps (error ratio 1.89 on halving dt; the
     first-order extrapolation leaves 11 % of the dt/2 error), mass conserved to round-off."""
     grid = make_grid(((-4, 4),) * 3, (16, 16, 16))
-    eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=0.5, trap_stiffness=0.25, T0=1.0, torque=(0.0, 0.0, 0.8))
+    eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=0.5, fields=_fields(trap_stiffness=0.25, T0=1.0, torque=(0.0, 0.0, 0.8)))
     x, y, z = np.meshgrid(*grid.axes_coords, indexing="ij")
     st = _isotropic(grid, 2, np.exp(-(x**2 + y**2 + z**2)))
     ref = eq.evolve(st, t_range=1.0, dt=0.2 * eq.stable_dt(grid)).data
@@ -239,7 +257,8 @@ def test_order_fields_of_a_product_state():
         f = project_orientation(L, lambda p: np.exp(beta * np.tensordot(n, p, axes=1)))
         f /= f[0] * math.sqrt(4 * math.pi)
         eq = ABPHarmonic3D(FLUID, L=L, kT=1.0)
-        o = eq.order_fields(make_state(grid, L, f[:, None, None, None] * rho[None]))
+        o = {k: v.data for k, v in eq.order_fields(make_state(grid, L, f[:, None, None, None] * rho[None])).items()}
+        o["rho"] = o["density"]
         np.testing.assert_allclose(o["rho"], rho, rtol=1e-13)
         np.testing.assert_allclose(o["polarisation"], lang * n[:, None, None, None] * rho[None], atol=1e-13)
         want_q = (1 - 3 * lang / beta) * (np.outer(n, n) - np.eye(3) / 3) if L > 1 else np.zeros((3, 3))
@@ -317,7 +336,7 @@ def _trap_l1(d_t, d_r, v0, kappa):
 
 
 def _trap(L, n, half, v0, k, kT=1.0):
-    eq = ABPHarmonic3D(FLUID, L=L, kT=kT, v0=v0, trap_stiffness=k, scheme="central")
+    eq = ABPHarmonic3D(FLUID, L=L, kT=kT, v0=v0, scheme="central", fields=_fields(trap_stiffness=k))
     grid = make_grid(((-half, half),) * 3, (n,) * 3)
     st = eq.steady_state(grid)
     return eq.moments(st), grid.discretization[0]
@@ -369,7 +388,7 @@ def test_trap_converged_and_against_the_reduced_solver():
     d_t, d_r, kappa = FLUID.mu_t, FLUID.mu_r, FLUID.mu_t * k
     want = trap_moments(3, d_t, d_r, v0, kappa)
     half = 6 * math.sqrt(want["x2"])
-    ref = ABPTrap3D(FLUID, kT=1.0, v0=v0, trap_stiffness=k)
+    ref = ABPTrap3D(FLUID, kT=1.0, v0=v0, fields=F.HarmonicTraps(k))
     r_ref = []
     for shape in ((80, 24), (160, 48)):
         f = ref.steady_state(make_trap_grid(half, shape))
@@ -397,7 +416,8 @@ def _decay_rate(n_modes, d_t, d_r, v0, v_s):
 
 
 def _tail(eq, grid, lam):
-    o = eq.order_fields(eq.steady_state(grid))
+    o = {k: v.data for k, v in eq.order_fields(eq.steady_state(grid)).items()}
+    o["rho"] = o["density"]
     rho, pz = o["rho"][0, 0], o["polarisation"][2, 0, 0]
     z = grid.axes_coords[2]
     sel = (z > 3 * lam) & (z < 7 * lam)
@@ -416,7 +436,7 @@ def test_sedimentation_tail_against_exact():
     for L in (1, 2, 3):
         lam_l = 1 / _decay_rate(L + 1, d_t, d_r, v0, v_s)
         trunc.append(abs(lam_l / lam - 1))
-        eq = ABPHarmonic3D(FLUID, L=L, kT=1.0, v0=v0, weight=w, scheme="central")
+        eq = ABPHarmonic3D(FLUID, L=L, kT=1.0, v0=v0, scheme="central", fields=_fields(weight=w))
         (d1, _), (d2, pol) = (_tail(eq, _column(12 * lam, nz), lam) for nz in (120, 240))
         assert (4 * d2 - d1) / 3 == pytest.approx(lam_l, rel=1e-4)
         if L == 3:
@@ -430,13 +450,13 @@ def test_sedimentation_profile_against_the_axisymmetric_solver(T0):
     u-discretisation error is removed by Richardson over nu = 64, 128 (residual ~1e-7). Measured max relative
     differences (T0 = 1.5): 3.9e-2, 1.3e-3, 2.7e-5, 8e-8 at L = 2, 3, 4, 6; without bottom heaviness 6e-5 .. 2e-8."""
     v0, w, height, nz = 2.0, 0.75, 20.0, 100
-    ref = ABPHeight3D(FLUID, kT=1.0, v0=v0, weight=w, T0=T0)
+    ref = ABPHeight3D(FLUID, kT=1.0, v0=v0, fields=F.Gravity(w) + F.BottomHeavy(T0) if T0 else F.Gravity(w))
     prof = [ABPHeight3D.profiles(ref.steady_state(make_height_grid((0, height), (nz, nu))))[0] for nu in (64, 128)]
     want = (4 * prof[1] - prof[0]) / 3
     errs = []
     for L in (2, 3, 4, 6):
-        eq = ABPHarmonic3D(FLUID, L=L, kT=1.0, v0=v0, weight=w, T0=T0, scheme="central")
-        rho = eq.order_fields(eq.steady_state(_column(height, nz)))["rho"][0, 0]
+        eq = ABPHarmonic3D(FLUID, L=L, kT=1.0, v0=v0, scheme="central", fields=_fields(weight=w, T0=T0))
+        rho = eq.order_fields(eq.steady_state(_column(height, nz)))["density"].data[0, 0]
         errs.append(np.abs(rho / want - 1).max())
     assert errs[0] > errs[1] > errs[2] > errs[3]
     assert errs[3] < 1e-6
@@ -447,7 +467,7 @@ def test_sedimentation_profile_against_the_axisymmetric_solver(T0):
 # ---------------------------------------------------------------------------------------------- input
 def test_bad_input():
     grid = make_grid(((-3, 3),) * 3, (6, 6, 6))
-    eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=1.0, trap_stiffness=1.0)
+    eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=1.0, fields=_fields(trap_stiffness=1.0))
     state = _isotropic(grid, 2, np.ones(grid.shape))
     with pytest.raises(ValueError, match="L \\(truncation order\\) must be an integer >= 1"):
         ABPHarmonic3D(FLUID, L=0, kT=1.0)
@@ -457,10 +477,10 @@ def test_bad_input():
         ABPHarmonic3D(FLUID, L=2, kT=0.0)
     with pytest.raises(ValueError, match="scheme must be"):
         ABPHarmonic3D(FLUID, L=2, kT=1.0, scheme="weno")
-    with pytest.raises(ValueError, match="trap_stiffness must be finite and >= 0"):
-        ABPHarmonic3D(FLUID, L=2, kT=1.0, trap_stiffness=-1.0)
-    with pytest.raises(ValueError, match="torque must be a finite 3-vector"):
-        ABPHarmonic3D(FLUID, L=2, kT=1.0, torque=(1.0, 0.0))
+    with pytest.raises(ValueError, match="stiffness must be a positive"):
+        ABPHarmonic3D(FLUID, L=2, kT=1.0, fields=_fields(trap_stiffness=-1.0))
+    with pytest.raises(ValueError, match="torque must have shape"):
+        ABPHarmonic3D(FLUID, L=2, kT=1.0, fields=_fields(torque=(1.0, 0.0)))
     with pytest.raises(ValueError, match="boundaries must each be one of"):
         make_grid(((0, 1),) * 3, (4, 4, 4), ("wall", "reflecting", "wall"))
     with pytest.raises(ValueError, match="shape entries must be"):

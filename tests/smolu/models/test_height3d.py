@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import particles
+import particles.fields as F
 from particles.exact import sedimentation_decay
 from smolu.models.height3d import ABPHeight3D, make_height_grid
 
@@ -12,14 +13,14 @@ FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_R = 1, 
 
 
 def test_operator_conserves_mass():
-    eq = ABPHeight3D(FLUID, kT=1.0, v0=2.0, weight=0.5, T0=1.5)
+    eq = ABPHeight3D(FLUID, kT=1.0, v0=2.0, fields=F.Gravity(0.5) + F.BottomHeavy(1.5))
     a = eq.matrix(make_height_grid((0, 10), (20, 12)))
     np.testing.assert_allclose(np.asarray(a.sum(axis=0)).ravel(), 0, atol=1e-12)  # column sums: d(mass)/dt = 0
 
 
 def test_passive_barometric_law():
     w = 0.75
-    eq = ABPHeight3D(FLUID, kT=1.0, weight=w)
+    eq = ABPHeight3D(FLUID, kT=1.0, fields=F.Gravity(w))
     lengths = []
     for nz in (80, 160):
         grid = make_height_grid((0, 16.0), (nz, 4))
@@ -33,7 +34,7 @@ def test_passive_barometric_law():
 def test_bottom_heavy_orientation_is_langevin():
     """Passive bottom-heavy spheres: f(u) ~ exp(T0 u/kT), <u> = coth(b) - 1/b with b = T0/kT."""
     t0 = 2.5
-    eq = ABPHeight3D(FLUID, kT=1.0, T0=t0)
+    eq = ABPHeight3D(FLUID, kT=1.0, fields=F.BottomHeavy(t0))
     pol = []
     for nu in (20, 40):
         _, p = ABPHeight3D.profiles(eq.steady_state(make_height_grid((0, 4.0), (4, nu))))
@@ -45,7 +46,7 @@ def test_3d_sedimentation_tail_against_exact():
     v0, w = 2.0, 0.75
     tail = sedimentation_decay(3, FLUID.mu_t, FLUID.mu_r, v0, FLUID.mu_t * w)
     lam = tail.decay_length
-    eq = ABPHeight3D(FLUID, kT=1.0, v0=v0, weight=w)
+    eq = ABPHeight3D(FLUID, kT=1.0, v0=v0, fields=F.Gravity(w))
     got = []
     for nz, nu in ((120, 32), (240, 64)):
         grid = make_height_grid((0, 12 * lam), (nz, nu))
@@ -61,8 +62,10 @@ def test_3d_sedimentation_tail_against_exact():
 def test_bad_input():
     with pytest.raises(ValueError, match="kT must be"):
         ABPHeight3D(FLUID, kT=-1.0)
-    with pytest.raises(ValueError, match="weight and T0 must be"):
-        ABPHeight3D(FLUID, kT=1.0, weight=-1.0)
+    with pytest.raises(ValueError, match="weight must be"):
+        ABPHeight3D(FLUID, kT=1.0, fields=F.Gravity(-1.0))
+    with pytest.raises(ValueError, match="accepts static Gravity along -z"):
+        ABPHeight3D(FLUID, kT=1.0, fields=F.HarmonicTraps(1.0))
     with pytest.raises(ValueError, match="scheme must be"):
         ABPHeight3D(FLUID, kT=1.0, scheme="quick")
     with pytest.raises(ValueError, match="shape must be"):

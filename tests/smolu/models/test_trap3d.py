@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import particles
+import particles.fields as F
 from particles.exact import trap_moments
 from smolu.models.trap3d import ABPTrap3D, make_trap_grid
 
@@ -15,10 +16,10 @@ def test_stationary_moments_converge_to_the_closed_hierarchy(v0):
     """<r^2>, <r.p>, <x^4>: errors fall by 4 per halving of h (second order) and the Richardson
     extrapolation matches the exact 3D moments (Gaussian for v0 = 0)."""
     k = 0.75
-    eq = ABPTrap3D(FLUID, kT=1.0, v0=v0, trap_stiffness=k)
+    eq = ABPTrap3D(FLUID, kT=1.0, v0=v0, fields=F.HarmonicTraps(k))
     want = trap_moments(3, FLUID.mu_t, FLUID.mu_r, v0, FLUID.mu_t * k)
     r_max = 6 * np.sqrt(want["r2"])
-    got = [ABPTrap3D.moments(eq.steady_state(make_trap_grid(r_max, n))) for n in ((60, 16), (120, 32))]
+    got = [eq.moments(eq.steady_state(make_trap_grid(r_max, n))) for n in ((60, 16), (120, 32))]
     assert got[1]["mass"] == pytest.approx(1.0, rel=1e-12)
     for key in ("r2", "x4") + (("r_dot_p",) if v0 else ()):
         e1, e2 = got[0][key] - want[key], got[1][key] - want[key]
@@ -29,7 +30,9 @@ def test_stationary_moments_converge_to_the_closed_hierarchy(v0):
 
 
 def test_bad_input():
-    with pytest.raises(ValueError, match="trap_stiffness must be > 0"):
-        ABPTrap3D(FLUID, kT=1.0, v0=1.0, trap_stiffness=0.0)
+    with pytest.raises(ValueError, match="stiffness must be a positive"):
+        ABPTrap3D(FLUID, kT=1.0, v0=1.0, fields=F.HarmonicTraps(0.0))
+    with pytest.raises(ValueError, match="exactly one static HarmonicTraps"):
+        ABPTrap3D(FLUID, kT=1.0, v0=1.0, fields=F.HarmonicTraps(1.0, (0.5, 0.0, 0.0)))
     with pytest.raises(ValueError, match="r_max must be > 0"):
         make_trap_grid(0.0, (10, 10))
