@@ -1,2 +1,4 @@
-"""The application layer: the ``smolu`` command line (:mod:`.cli`), study files (:mod:`.study`), results
-folders (:mod:`.results`), figures (:mod:`.plots`) and progress bars (:mod:`.progress`)."""
+"""The application layer: the ``smolu`` command line (:mod:`.cli`), study files (:mod:`.study`, the common schema in
+:mod:`.schema`), results folders and runs (:mod:`.results`), shared folder IO (:mod:`.storage`), figures
+(:mod:`.plots`), progress bars (:mod:`.progress`) and one adapter per continuum model (:mod:`.adapters`: everything
+model-specific; the other modules name no model)."""

@@ -64,7 +64,7 @@ def _dask_args(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``smolu`` (subcommands run, ensemble, compare, closure-test, plot, check, schema)."""
-    from .results import package_version
+    from .storage import package_version
 
     common = _common(True)
     parser = argparse.ArgumentParser(
@@ -153,12 +153,31 @@ def _report(folder) -> None:
     log.info("results in %s", folder.path)
 
 
+def _draw(study, folder, *what, no_figures: bool = False) -> None:
+    """The figures of ``what`` (continuum, ensemble, compare, hydrodynamics), drawn from the files the run has
+    written (:mod:`smolu.app.plots`), unless ``--no-figures`` or ``output.figures = false``."""
+    if no_figures or not study["output"]["figures"]:
+        return
+    from . import plots
+
+    for w in what:
+        if w == "continuum":
+            plots.plot_continuum(folder.path, movie=study["output"]["movie"])
+        elif w == "ensemble":
+            plots.plot_ensemble(folder.path)
+        elif w == "compare":
+            plots.plot_compare(folder.path)
+        else:
+            plots.plot_hydrodynamics(folder.path)
+
+
 def _cmd_run(args) -> int:
     from .results import run_continuum
 
     study = _load(args)
     folder = _folder(args, study)
-    run_continuum(study, folder, quiet=args.quiet, figures=False if args.no_figures else None)
+    run_continuum(study, folder, quiet=args.quiet)
+    _draw(study, folder, "continuum", no_figures=args.no_figures)
     _report(folder)
     return 0
 
@@ -169,8 +188,8 @@ def _cmd_ensemble(args) -> int:
     study = _load(args)
     _check_workers(args)
     folder = _folder(args, study)
-    run_ensemble(study, folder, quiet=args.quiet, scheduler=args.scheduler, workers=args.workers,
-                 figures=False if args.no_figures else None)
+    run_ensemble(study, folder, quiet=args.quiet, scheduler=args.scheduler, workers=args.workers)
+    _draw(study, folder, "ensemble", no_figures=args.no_figures)
     _report(folder)
     return 0
 
@@ -180,10 +199,9 @@ def _cmd_compare(args) -> int:
 
     study = _load(args)
     _check_workers(args)
-    if args.no_figures:
-        study.data["output"]["figures"] = False
     folder = _folder(args, study)
     run_compare(study, folder, quiet=args.quiet, scheduler=args.scheduler, workers=args.workers)
+    _draw(study, folder, "continuum", "ensemble", "compare", no_figures=args.no_figures)
     _report(folder)
     return 0
 
@@ -201,6 +219,7 @@ def _cmd_closure_test(args) -> int:
     study = _load(args)
     folder = _folder(args, study)
     run_closure_test(study, folder, quiet=args.quiet)
+    _draw(study, folder, "hydrodynamics")
     _report(folder)
     return 0
 
@@ -258,7 +277,7 @@ def main(argv=None) -> int:
     _setup_logging(args)
     from particles.brownian.integrators import SimulationError
 
-    from .study import NotAvailableError, StudyError
+    from .schema import NotAvailableError, StudyError
 
     try:
         return COMMANDS[args.command](args)

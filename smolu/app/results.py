@@ -9,7 +9,7 @@ One folder per study (``output.folder``, default ``results/<name>``)::
     ensemble.ckpt.h5      ensemble checkpoint (particles.brownian.ensemble, bit-exact resume)
     compare.h5            particle vs continuum per cell (groups ``xy``, ``xtheta`` or ``zu``)
     summary.txt           the numbers that matter (summary.json: the same, machine readable)
-    *.png, movie.mp4      figures (:mod:`smolu.app.plots`)
+    *.png, movie.mp4      figures (:mod:`smolu.app.plots`, drawn by the CLI after the results are written)
 
 Every HDF5 file carries the study (``study_toml``, ``study_json``) and ``smolu_version`` as attributes
 (in fields.h5 as py-pde ``info``, JSON-encoded). Every file is written atomically (temporary file +
@@ -21,48 +21,23 @@ and the ensemble streams depend only on (seed, realization).
 
 from __future__ import annotations
 
-import contextlib
 import json
 import logging
 import math
-import os
 import pathlib
 import time
 
 import numpy as np
 
 from .progress import progress_bar
-from .study import NotAvailableError, Study, StudyError, build_equation, build_grid, build_initial, ensemble_setup, \
-    time_grid
+from .schema import NotAvailableError, StudyError
+from .storage import atomic_path, package_version, read_fields
+from .study import Study, build_equation, build_grid, build_initial, ensemble_setup, time_grid
 
 __all__ = ["ResultsFolder", "package_version", "atomic_path", "run_continuum", "run_ensemble", "run_compare",
-           "read_fields", "continuum_summary"]
+           "run_closure_test", "run_hydro_compare", "read_fields", "continuum_summary", "ensemble_summary"]
 
 log = logging.getLogger("smolu")
-
-
-def package_version() -> str:
-    """Installed version of the ``smolu`` distribution ("unknown" when run from a bare checkout)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("smolu")
-    except PackageNotFoundError:  # pragma: no cover - the package is installed in every supported setup
-        return "unknown"
-
-
-@contextlib.contextmanager
-def atomic_path(path):
-    """Yield a temporary path beside ``path``; on success ``os.replace`` it onto ``path`` (atomic on POSIX),
-    on failure remove it. Readers see the old file or the new one, never a partial one."""
-    path = pathlib.Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 class ResultsFolder:
@@ -180,20 +155,6 @@ def _diff_keys(a, b, prefix=""):
     return out
 
 
-def read_fields(path):
-    """``(times (T,), fields [ScalarField], info)`` of a fields.h5 written by :meth:`ResultsFolder.write_fields`."""
-    import pde
-
-    storage = pde.FileStorage(path, write_mode="readonly")
-    try:
-        times = np.asarray(storage.times[()])
-        fields = [storage[i] for i in range(len(storage))]
-        info = dict(storage.info)
-    finally:
-        storage.close()
-    return times, fields, info
-
-
 # ---------------------------------------------------------------------------------------------- continuum
 def _write_continuum_checkpoint(folder: ResultsFolder, data, step: int, frame_times, frames) -> None:
     import h5py
@@ -267,17 +228,18 @@ def _evolve(study: Study, folder: ResultsFolder, eq, grid, *, quiet: bool):
     return frame_times, [pde.ScalarField(grid, d) for d in frames]
 
 
-def run_continuum(study: Study, folder: ResultsFolder, *, quiet: bool = False, figures: bool | None = None) -> dict:
-    """Solve the continuum study (steady state or time evolution), write fields.h5, the summary section
-    ``continuum`` and the figures; returns the summary values (``field`` holds the final ScalarField)."""
+def run_continuum(study: Study, folder: ResultsFolder, *, quiet: bool = False) -> dict:
+    """Solve the continuum study (steady state or time evolution), write fields.h5 and the summary section
+    ``continuum``; returns the summary values (``field`` holds the final state, ``equation`` the model). The
+    figures are drawn by the caller (:func:`smolu.app.plots.plot_continuum`)."""
     t0 = time.perf_counter()
     grid = build_grid(study)
     eq = build_equation(study)
     solver = study["numerics"]["solver"]
     if solver == "steady":
-        log.info("steady state of %s on a %s grid (sparse LU)", study.model, "x".join(map(str, grid.shape)))
+        log.info("steady state of %s on a %s grid", study.model, "x".join(map(str, grid.shape)))
         try:
-            fields = [eq.steady_state(grid)]
+            fields = [study.adapter.solve_steady(study, eq, grid)]
         except ValueError as e:
             raise StudyError(f"[numerics] of model {study.model!r}: {e}") from None
         times = [0.0]
@@ -293,161 +255,18 @@ def run_continuum(study: Study, folder: ResultsFolder, *, quiet: bool = False, f
     lines.append(f"solved in {elapsed:.2f} s")
     values["seconds"] = elapsed
     folder.update_summary("continuum", lines, values)
-    if figures if figures is not None else study["output"]["figures"]:
-        from . import plots
-
-        plots.plot_continuum(folder.path, movie=study["output"]["movie"])
     return {**values, "field": fields[-1], "equation": eq}
 
 
-def _tail_fit(z, rho, z0, lam, window=(3.0, 7.0)):
-    """Decay length of ``rho`` from a log-linear fit between ``z0 + window[0] lam`` and ``z0 + window[1] lam``
-    (default 3-7 decay lengths, where the ABP tail is exponential), or None if fewer than 4 cells lie there."""
-    sel = (z > z0 + window[0] * lam) & (z < z0 + window[1] * lam) & (rho > 0)
-    if sel.sum() < 4:
-        return None, sel
-    return float(-1 / np.polyfit(z[sel], np.log(rho[sel]), 1)[0]), sel
-
-
 def continuum_summary(study: Study, eq, field) -> tuple[dict, list[str]]:
-    """The numbers that matter for this model, against exact results where they exist
-    (:mod:`particles.exact`): trap moments, sedimentation tails, the ideal-gas pressure sum rule."""
-    from particles import exact
-
+    """The numbers that matter for this model (its adapter's ``summary``), against exact results where they
+    exist (:mod:`particles.exact`): trap moments, sedimentation tails, the ideal-gas pressure sum rule."""
     ph = study["physics"]
-    m = study.model
-    g = field.grid
+    d_t, d_r, _ = study.adapter.diffusivities(study)
+    lines = [f"{study.model}: kT = {ph['kT']:g}, v0 = {ph['v0']:g}, D_T = {d_t:.4g}, D_R = {d_r:.4g}, grid "
+             f"{'x'.join(map(str, field.grid.shape))}, scheme {study['numerics']['scheme']}"]
     vals: dict = {}
-    lines: list[str] = []
-    d_t = ph["kT"] * (1 / (6 * math.pi * ph["viscosity"] * ph["radius"]))
-    d_r = ph["kT"] * (1 / (8 * math.pi * ph["viscosity"] * ph["radius"] ** 3))
-    mu_t = d_t / ph["kT"]
-    v0 = ph["v0"]
-    lines.append(f"{m}: kT = {ph['kT']:g}, v0 = {v0:g}, D_T = {d_t:.4g}, D_R = {d_r:.4g}, grid "
-                 f"{'x'.join(map(str, g.shape))}, scheme {study['numerics']['scheme']}")
-    trap = ph["trap"]
-    weight = ph["gravity"]["weight"] if ph["gravity"] else 0.0
-    if m == "abp2d":
-        centre = (trap["centre"] if trap and trap["centre"] else (0.0, 0.0))
-        mo = eq.moments(field, centre)
-        vals.update({k: mo[k] for k in ("mass", "r2", "x2", "y2", "x4", "r_dot_p")}, polar=list(mo["polar"]))
-        if trap:
-            lines.append(f"mass {mo['mass']:.12g}; <r^2> = {mo['r2']:.5g}, <x^4> = {mo['x4']:.5g}, "
-                         f"<r.p> = {mo['r_dot_p']:.5g}, <p> = ({mo['polar'][0]:.3g}, {mo['polar'][1]:.3g})")
-        else:
-            mean_y = float((field.data.sum(axis=(0, 2)) * g.axes_coords[1]).sum() / field.data.sum())
-            vals["mean_y"] = mean_y
-            lines.append(f"mass {mo['mass']:.12g}; <y> = {mean_y:.5g}, <p> = ({mo['polar'][0]:.3g}, "
-                         f"{mo['polar'][1]:.3g})")
-        plain = not (any(ph["force"] or []) or ph["torque"] or ph["omega"] or ph["gravity"] or ph["walls"])
-        if trap and plain:
-            want = exact.trap_moments(2, d_t, d_r, v0, mu_t * trap["stiffness"])
-            for k in ("r2", "x4", "r_dot_p"):
-                vals[f"exact_{k}"] = want[k]
-                vals[f"rel_error_{k}"] = mo[k] / want[k] - 1 if want[k] else mo[k]
-            lines.append(f"exact (closed moment hierarchy): <r^2> = {want['r2']:.5g} (rel. error "
-                         f"{vals['rel_error_r2']:+.2e}), <x^4> = {want['x4']:.5g} ({vals['rel_error_x4']:+.2e}), "
-                         f"<r.p> = {want['r_dot_p']:.5g} ({vals['rel_error_r_dot_p']:+.2e})")
-        fy = (ph["force"][1] if ph["force"] else 0.0) - weight
-        c_yt = field.data.sum(axis=0) * g.discretization[0]  # (ny, ntheta)
-        y, th = g.axes_coords[1], g.axes_coords[2]
-        ht = g.discretization[2]
-        if fy < 0 and not trap and not ph["walls"] and not (ph["force"] and ph["force"][0]) and not g.periodic[1]:
-            ws = -fy
-            tail = exact.sedimentation_decay(2, d_t, d_r, v0, mu_t * ws) if v0 > 0 else None
-            lam = tail.decay_length if tail else d_t / (mu_t * ws)
-            rho = c_yt.sum(axis=1) * ht
-            decay, sel = _tail_fit(y, rho, g.axes_bounds[1][0], lam)
-            vals["exact_decay_length"] = lam
-            if decay is None:
-                lines.append(f"sedimentation: exact decay length {lam:.5g}; the grid does not reach 7 lambda above "
-                             "the wall (no fit)")
-            else:
-                polar = float(((c_yt @ np.sin(th)) * ht / rho)[sel].mean())
-                vals.update(decay_length=decay, rel_error_decay_length=decay / lam - 1, polar_order=polar)
-                ex_p = tail.polar_order if tail else 0.0
-                vals["exact_polar_order"] = ex_p
-                lines.append(f"sedimentation tail (fit over 3-7 lambda): decay length {decay:.5g} vs exact {lam:.5g} "
-                             f"(rel. error {decay / lam - 1:+.2e}); <p_y> = {polar:.4g} vs exact {ex_p:.4g}")
-        if not g.periodic[1] and not trap:
-            sides = ("y_low", "y_high")
-            if ph["walls"]:
-                press = {s: eq.soft_wall_pressure(field, s) for s in sides}
-                kind = "soft-wall"
-            else:
-                press = {s: eq.wall_pressure(field, s) for s in sides}
-                kind = "hard-wall"
-            vals.update({f"pressure_{s}": p for s, p in press.items()})
-            line = f"{kind} pressure: y_low {press['y_low']:.5g}, y_high {press['y_high']:.5g}"
-            if not (trap or fy or ph["torque"] or ph["omega"] or (ph["force"] and ph["force"][0])):
-                rho_b = float(field.data[:, g.shape[1] // 2].sum(axis=-1).mean() * ht)
-                ideal = rho_b * (d_t + v0**2 / (2 * d_r)) / mu_t
-                vals.update(bulk_density=rho_b, pressure_sum_rule=ideal, pressure_ratio=press["y_low"] / ideal)
-                line += (f"; sum rule rho_b (D_T + v0^2/(2 D_R))/mu_T = {ideal:.5g}, ratio {press['y_low'] / ideal:.5f}"
-                         + (" (torque-exerting wall: not a state function)" if ph["walls"] and ph["walls"]["torque"]
-                            else ""))
-            if fy and not trap and not ph["walls"]:  # force balance: the walls carry the whole load
-                (x0, x1) = g.axes_bounds[0]
-                load = -fy * vals["mass"] / (x1 - x0)
-                vals["pressure_force_balance"] = load
-                line += (f"; force balance P(y_low) - P(y_high) = N |F_y|/L_x = {load:.5g} (ratio "
-                         f"{(press['y_low'] - press['y_high']) / load:.5f})")
-            lines.append(line)
-    elif m == "height3d":
-        rho, pol = eq.profiles(field)
-        z = g.axes_coords[0]
-        vals["mass"] = float(rho.sum() * g.discretization[0])
-        vals["mean_height"] = float((z * rho).sum() / rho.sum())
-        vals["mean_polar"] = float((pol * rho).sum() / rho.sum())
-        lines.append(f"mass {vals['mass']:.12g}; <z> = {vals['mean_height']:.5g}; <p_z> at the wall "
-                     f"{pol[0]:.4g}, at the top {pol[-1]:.4g}")
-        if weight and not ph["bottom_heavy"]:
-            ws = mu_t * weight
-            tail = exact.sedimentation_decay(3, d_t, d_r, v0, ws) if v0 > 0 else None
-            lam = tail.decay_length if tail else exact.sedimentation_decay_passive(d_t, ws)
-            decay, sel = _tail_fit(z, rho, g.axes_bounds[0][0], lam)
-            vals["exact_decay_length"] = lam
-            if decay is not None:
-                p_tail = float(pol[sel].mean())
-                ex_p = tail.polar_order if tail else 0.0
-                vals.update(decay_length=decay, rel_error_decay_length=decay / lam - 1, polar_order=p_tail,
-                            exact_polar_order=ex_p)
-                lines.append(f"sedimentation tail (fit over 3-7 lambda): decay length {decay:.5g} vs exact {lam:.5g} "
-                             f"(rel. error {decay / lam - 1:+.2e}); <p_z> = {p_tail:.4g} vs exact {ex_p:.4g}")
-            else:
-                lines.append(f"exact decay length {lam:.5g}: the grid does not reach 7 lambda (no fit)")
-    elif m == "trap3d":
-        mo = eq.moments(field)
-        vals.update(mo)
-        want = exact.trap_moments(3, d_t, d_r, v0, mu_t * trap["stiffness"])
-        for k in ("r2", "r4", "r_dot_p"):
-            vals[f"exact_{k}"] = want[k]
-            vals[f"rel_error_{k}"] = mo[k] / want[k] - 1 if want[k] else mo[k]
-        lines.append(f"mass {mo['mass']:.12g}; <r^2> = {mo['r2']:.5g} vs exact {want['r2']:.5g} (rel. error "
-                     f"{vals['rel_error_r2']:+.2e}); <r^4> = {mo['r4']:.5g} vs {want['r4']:.5g} "
-                     f"({vals['rel_error_r4']:+.2e}); <r.p> = {mo['r_dot_p']:.5g} vs {want['r_dot_p']:.5g}")
-    else:
-        mean, var = eq.mean_and_variance(field)
-        vals.update(mean=mean.tolist(), variance=var.tolist())
-        lines.append(f"<R> = ({', '.join(f'{v:.5g}' for v in mean)}), variances ({', '.join(f'{v:.5g}' for v in var)})")
-        if trap and not weight and not any(g.periodic):
-            kappa = mu_t * trap["stiffness"]
-            c = np.asarray(trap["centre"] or (0.0, 0.0, 0.0))
-            want_mean = c + v0 * eq.p / kappa
-            vals.update(exact_mean=want_mean.tolist(), exact_variance=d_t / kappa)
-            lines.append(f"exact (shifted gaussian): <R> = ({', '.join(f'{v:.5g}' for v in want_mean)}), variance "
-                         f"D_T/kappa = {d_t / kappa:.5g}")
-        if weight and not trap and not g.periodic[2]:
-            rate = mu_t * weight - v0 * eq.p[2]
-            if rate > 0:
-                lam = d_t / rate
-                rho = field.data.sum(axis=(0, 1))
-                decay, _ = _tail_fit(g.axes_coords[2], rho, g.axes_bounds[2][0], lam, (0.5, 4.0))
-                vals["exact_decay_length"] = lam
-                if decay is not None:
-                    vals.update(decay_length=decay, rel_error_decay_length=decay / lam - 1)
-                    lines.append(f"sedimentation: decay length {decay:.5g} vs exact D_T/(v_s - v0 p_z) = {lam:.5g} "
-                                 f"(rel. error {decay / lam - 1:+.2e})")
+    study.adapter.summary(study, eq, field, vals, lines)
     return vals, lines
 
 
@@ -467,17 +286,8 @@ def _moment_row(positions, orientations, centre):
             "p_z": [float(mo["polar"][0][2]), float(mo["polar"][1][2])]}
 
 
-def _ensemble_centre(study):
-    t = study["physics"]["trap"]
-    if study.model == "abp2d" and t and t["centre"]:
-        return [*t["centre"], 0.0]
-    if study.model == "fixed3d" and t and t["centre"]:
-        return t["centre"]
-    return [0.0, 0.0, 0.0]
-
-
 def run_ensemble(study: Study, folder: ResultsFolder, *, quiet: bool = False, scheduler: str | None = None,
-                 workers: int | None = None, figures: bool | None = None) -> dict:
+                 workers: int | None = None) -> dict:
     """Run (or resume) the particle ensemble of the study; writes ensemble.h5 (final state, moments with
     standard errors, their time series, density on the continuum cells) and the summary section
     ``ensemble``. With ``scheduler``/``workers`` the realizations run on Dask
@@ -493,7 +303,7 @@ def run_ensemble(study: Study, folder: ResultsFolder, *, quiet: bool = False, sc
     every = ens["checkpoint_every"] or sample
     kind = "hydro" if ens["hydrodynamics"] else "ideal"
     ckpt = folder / "ensemble.ckpt.h5"
-    centre = _ensemble_centre(study)
+    centre = study.adapter.ensemble_centre(study)
     series_path = _ensemble_series_path(folder)
     series = json.loads(series_path.read_text()) if series_path.exists() else []
     done, ck_state = 0, None
@@ -554,7 +364,7 @@ def run_ensemble(study: Study, folder: ResultsFolder, *, quiet: bool = False, sc
                    {"columns": "mean, standard error"}),
     }
     grid = build_grid(study)
-    names = {"abp2d": ("x", "y", "theta"), "height3d": ("z", "cos"), "trap3d": ("r",)}[study.model]
+    names = study.adapter.density_names
     edges = estimators.edges_from_grid(grid)[:len(names)]
     c1, se = estimators.density(pos, ori, edges, names=names)
     groups["density"] = ({"c1": c1, "se": se, **{f"edges_{n}": e for n, e in zip(names, edges)}},
@@ -565,37 +375,20 @@ def run_ensemble(study: Study, folder: ResultsFolder, *, quiet: bool = False, sc
                  f"{elapsed:.1f} s{' (resumed)' if done else ''}")
     values["seconds"] = elapsed
     folder.update_summary("ensemble", lines, values)
-    if figures if figures is not None else study["output"]["figures"]:
-        from . import plots
-
-        plots.plot_ensemble(folder.path)
     return {**values, "state": state, "series": series}
 
 
 def ensemble_summary(study: Study, mo: dict, kind: str, state) -> tuple[dict, list[str]]:
-    """Moments with standard errors, against the exact trap moments where they apply."""
-    from particles import exact
-
-    ph = study["physics"]
+    """Moments with standard errors, against the exact trap moments where they apply (the adapter's
+    ``exact_trap_moments``, ideal ensembles only)."""
+    ad = study.adapter
     vals = {k: [np.asarray(v[0]).tolist(), np.asarray(v[1]).tolist()] for k, v in mo.items()}
     z = state.positions[..., 2].mean(axis=1)
     vals["mean_height"] = [float(z.mean()), float(z.std(ddof=1) / math.sqrt(len(z)))]
     vals["mean_polar"] = [float(mo["polar"][0][2]), float(mo["polar"][1][2])]
-    if study.model == "height3d":
-        lines = [f"{kind} ensemble at t = {state.time:g}: <z> = {vals['mean_height'][0]:.5g} +- "
-                 f"{vals['mean_height'][1]:.2g}, <p_z> = {mo['polar'][0][2]:.4g} +- {mo['polar'][1][2]:.2g}"]
-    else:
-        lines = [f"{kind} ensemble at t = {state.time:g}: <r^2> = {mo['r2'][0]:.5g} +- {mo['r2'][1]:.2g}, "
-                 f"<x^4> = {mo['x4'][0][0]:.5g} +- {mo['x4'][1][0]:.2g}, <r.p> = {mo['r_dot_p'][0]:.5g} +- "
-                 f"{mo['r_dot_p'][1]:.2g}"]
-    trap = ph["trap"]
-    plain = study.model == "trap3d" or (study.model == "abp2d" and not (
-        any(ph["force"] or []) or ph["torque"] or ph["omega"]))
-    if trap and plain and kind == "ideal":
-        d = 2 if study.model == "abp2d" else 3
-        mu_t = 1 / (6 * math.pi * ph["viscosity"] * ph["radius"])
-        mu_r = 1 / (8 * math.pi * ph["viscosity"] * ph["radius"] ** 3)
-        want = exact.trap_moments(d, ph["kT"] * mu_t, ph["kT"] * mu_r, ph["v0"], mu_t * trap["stiffness"])
+    lines = ad.ensemble_lines(kind, state, mo, vals)
+    want = ad.exact_trap_moments(study) if kind == "ideal" else None
+    if want is not None:
         zs = {k: (float(np.ravel(mo[k][0])[0]) - want[k]) / float(np.ravel(mo[k][1])[0]) for k in ("r2", "x4", "r_dot_p")}
         vals.update({f"exact_{k}": want[k] for k in zs}, **{f"z_{k}": v for k, v in zs.items()})
         lines.append(f"exact: <r^2> = {want['r2']:.5g} (z = {zs['r2']:+.2f}), <x^4> = {want['x4']:.5g} "
@@ -607,85 +400,44 @@ def ensemble_summary(study: Study, mo: dict, kind: str, state) -> tuple[dict, li
 # ---------------------------------------------------------------------------------------------- compare
 def run_compare(study: Study, folder: ResultsFolder, *, quiet: bool = False, scheduler=None, workers=None) -> dict:
     """Continuum and ensemble of the same study (each resumed or rerun), then the particle-vs-continuum
-    comparison on the continuum's cells: compare.h5, compare.png, summary section ``compare``."""
-    from ..compare.density import compare_density
-
-    if study.model not in ("abp2d", "height3d", "trap3d"):
-        raise NotAvailableError(f"particle-vs-continuum comparison of model {study.model!r} is not available")
+    comparison on the continuum's cells (the adapter's ``compare``): compare.h5 and the summary section
+    ``compare``; with ``[closure] name = "mean_field"`` also :func:`run_hydro_compare`."""
+    ad = study.adapter
+    ad.check_compare(study)
     cont = run_continuum(study, folder, quiet=quiet)
     ens = run_ensemble(study, folder, quiet=quiet, scheduler=scheduler, workers=workers)
     field, state = cont["field"], ens["state"]
     min_counts = study["compare"]["min_counts"] if study["compare"] else 25.0
-    groups, lines, vals = {}, [], {}
-    if study.model == "abp2d":
-        pairs = (("xy", (2,), "c(x, y)"), ("xtheta", (1,), "c(x, theta)"))
-        for name, marg, label in pairs:
-            c = compare_density(field, state.positions, state.orientations, marginal=marg, min_counts=min_counts)
-            groups[name] = (_cmp_arrays(c), {"marginal": list(marg), "chi2_per_dof": c.chi2_per_dof,
-                                             "max_abs_z": c.max_abs_z, "cells": c.cells})
-            vals[name] = {"chi2_per_dof": c.chi2_per_dof, "max_abs_z": c.max_abs_z, "cells": c.cells}
-            lines.append(f"{label}: chi2/dof = {c.chi2_per_dof:.3f} over {c.cells} cells (1 +- "
-                         f"{math.sqrt(2 / max(c.cells, 1)):.3f} for agreement), max |z| = {c.max_abs_z:.2f}")
-    elif study.model == "height3d":
-        c = compare_density(field, state.positions, state.orientations, names=("z", "cos"), min_counts=min_counts)
-        d_t = study["physics"]["kT"] / (6 * math.pi * study["physics"]["viscosity"] * study["physics"]["radius"])
-        d_r = study["physics"]["kT"] / (8 * math.pi * study["physics"]["viscosity"] * study["physics"]["radius"] ** 3)
-        layer = field.grid.axes_bounds[0][0] + 3 * math.sqrt(d_t / d_r)
-        above = field.grid.axes_coords[0] > layer
-        za = c.z[above]
-        za = za[np.isfinite(za)]
-        chi_above = float(np.mean(za**2)) if za.size else float("nan")
-        groups["zu"] = (_cmp_arrays(c), {"chi2_per_dof": c.chi2_per_dof, "chi2_per_dof_above_wall_layer": chi_above,
-                                         "cells": c.cells})
-        vals["zu"] = {"chi2_per_dof": c.chi2_per_dof, "chi2_per_dof_above_wall_layer": chi_above,
-                      "cells_above": int(za.size)}
-        lines.append(f"c(z, cos theta): chi2/dof = {c.chi2_per_dof:.3f} over {c.cells} cells; above the wall layer "
-                     f"(z > {layer:.3g}, hard vs soft wall): {chi_above:.3f} over {za.size} cells")
-    keys = (("mean_height", "z"), ("mean_polar", "p_z")) if study.model == "height3d" else \
-        (("r2", "r^2"), ("r_dot_p", "r.p"))
+    groups, lines, vals = ad.compare(study, field, state, min_counts)
     lines.append("moments, continuum vs particles: " + ", ".join(
-        f"<{label}> {cont[k]:.5g} vs {ens[k][0]:.5g} +- {ens[k][1]:.2g}" for k, label in keys))
+        f"<{label}> {cont[k]:.5g} vs {ens[k][0]:.5g} +- {ens[k][1]:.2g}" for k, label in ad.compare_moments))
     folder.write_h5("compare.h5", groups or {"moments": ({}, {})})
     folder.update_summary("compare", lines, vals)
     if study["closure"]["name"] == "mean_field":
         vals["hydrodynamics"] = run_hydro_compare(study, folder, field.grid, quiet=quiet)
-    if study["output"]["figures"]:
-        from . import plots
-
-        plots.plot_compare(folder.path)
     return vals
 
 
 def run_closure_test(study: Study, folder: ResultsFolder, *, quiet: bool = False) -> dict:
     """``smolu closure-test``: the hydrodynamic ensemble of the study's ``[closure]`` table (N particles per trap,
     RPY) and the closures' predictions of its two-body velocity and of its density (:func:`run_hydro_compare`)
-    on the study's grid; figures as for ``compare``."""
-    vals = run_hydro_compare(study, folder, build_grid(study), quiet=quiet)
-    if study["output"]["figures"]:
-        from . import plots
-
-        plots.plot_hydrodynamics(folder.path)
-    return vals
+    on the study's grid."""
+    return run_hydro_compare(study, folder, build_grid(study), quiet=quiet)
 
 
 def run_hydro_compare(study: Study, folder: ResultsFolder, grid, *, quiet: bool = False) -> dict:
-    """The ``[closure] name = "mean_field"`` part of ``compare`` (abp2d in a trap): N particles per trap with
-    RPY hydrodynamics against the continuum without and with the mean-field closure (:mod:`smolu.compare.hydro`);
-    hydro.h5, summary section ``hydrodynamics``."""
+    """The ``[closure] name = "mean_field"`` part of ``compare`` (a trap; the adapter's ``hydro_compare_kwargs``):
+    N particles per trap with RPY hydrodynamics against the continuum without and with the mean-field closure
+    (:mod:`smolu.compare.hydro`); hydro.h5, summary section ``hydrodynamics``."""
     from ..compare.hydro import compare_trap_hydrodynamics
-    from .study import build_fluid
 
-    ph, cl = study["physics"], study["closure"]
-    if study.model != "abp2d" or not ph["trap"] or ph["walls"] or ph["gravity"] or ph["force"] or ph["torque"] \
-            or ph["omega"]:
-        raise NotAvailableError("closure 'mean_field' in compare needs model abp2d with a trap and no other forces, "
-                                "torques or walls")
+    kw = study.adapter.hydro_compare_kwargs(study)
+    cl = study["closure"]
     total = cl["steps"] + cl["samples"] * cl["sample_every"]
     with progress_bar(total, desc=f"{study.name}: hydrodynamic ensemble", quiet=quiet) as bar:
         res = compare_trap_hydrodynamics(
-            build_fluid(study), kT=ph["kT"], v0=ph["v0"], trap_stiffness=ph["trap"]["stiffness"],
-            n_particles=cl["n_particles"], grid=grid, realizations=cl["realizations"], steps=cl["steps"], dt=cl["dt"],
-            seed=cl["seed"], sample_every=cl["sample_every"], samples=cl["samples"],
+            study.geometry, **kw, n_particles=cl["n_particles"], grid=grid, realizations=cl["realizations"],
+            steps=cl["steps"], dt=cl["dt"], seed=cl["seed"], sample_every=cl["sample_every"], samples=cl["samples"],
             progress=lambda done, tot: bar.update(done - bar.n))
     arrays = {k: np.asarray(getattr(res, k)) for k in ("r_edges", "continuum_ideal", "continuum_mean_field",
                                                        "continuum_tabulated", "continuum_excluded_volume",
@@ -707,7 +459,3 @@ def run_hydro_compare(study: Study, folder: ResultsFolder, grid, *, quiet: bool 
     folder.write_h5("hydro.h5", {"radial": (arrays, values)})
     folder.update_summary("hydrodynamics", res.summary_lines(), values)
     return values
-
-
-def _cmp_arrays(c) -> dict:
-    return {"particles": c.particles, "standard_error": c.standard_error, "continuum": c.continuum, "z": c.z}

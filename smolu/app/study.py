@@ -1,15 +1,20 @@
 """Study files: a TOML description of one study (physics, numerics, ensemble, output), validated before
 anything runs, and the library objects built from it.
 
-A study file has the tables ``[study]`` (``model`` = ``abp2d`` | ``height3d`` | ``trap3d`` | ``fixed3d``),
+A study file has the tables ``[study]`` (``model``: one of the registered models, :data:`MODELS`),
 ``[physics]`` (radius b [length], viscosity eta, kT [energy], self-propulsion speed ``v0``, forces:
 ``[physics.trap]``, ``force``, ``[physics.gravity]``, ``[physics.bottom_heavy]``, soft walls
-``[physics.walls]``), ``[numerics]`` (``solver`` = steady | euler | imex | adaptive, ``[numerics.grid]``,
-``dt`` or ``tolerance``, ``t_end``), ``[ensemble]`` (particle ensemble), ``[compare]``, ``[closure]``
-(``name = "ideal"``), ``[output]`` and ``[quick]`` (dotted-key overrides used by ``--quick``).
-:data:`SCHEMA` is the reference; ``smolu schema`` prints it. Every error names the dotted key
+``[physics.walls]``, and the tables of single models), ``[numerics]`` (``solver`` = steady | euler | imex |
+adaptive, ``[numerics.grid]``, ``dt`` or ``tolerance``, ``t_end``), ``[ensemble]`` (particle ensemble),
+``[compare]``, ``[closure]`` (``name = "ideal"``), ``[output]`` and ``[quick]`` (dotted-key overrides used by
+``--quick``). :data:`SCHEMA` is the reference; ``smolu schema`` prints it. Every error names the dotted key
 (``physics.kT``) and the allowed range. Units are those of the caller; ``mu_T = 1/(6 pi eta b)``,
-``mu_R = 1/(8 pi eta b^3)`` come from the geometry (:class:`particles.Unbounded`), never from the file.
+``mu_R = 1/(8 pi eta b^3)`` come from the geometry (:attr:`Study.geometry`, built once per study), never
+from the file.
+
+Everything model-specific (which keys and tables a model reads, its grid, its model object, its initial
+state, its particle ensemble) lives in the model's adapter (:mod:`smolu.app.adapters`); this module is
+generic: :data:`SCHEMA` is the common schema completed by the adapters' declarations.
 """
 
 from __future__ import annotations
@@ -21,58 +26,28 @@ import json
 import math
 import pathlib
 import tomllib
-from typing import Any
 
 import numpy as np
 
+from . import adapters as _adapters
+from .schema import INF as _INF, REQUIRED as _REQUIRED, Key, NotAvailableError, StudyError, key as _k
+
 __all__ = ["StudyError", "NotAvailableError", "Study", "SCHEMA", "MODELS", "CLOSURES", "load_study", "parse_study",
            "schema_text", "build_fluid", "build_grid", "build_equation", "build_initial", "build_particle_fields",
-           "ensemble_setup", "time_grid"]
+           "ensemble_setup", "time_grid", "Key"]
 
-MODELS = ("abp2d", "height3d", "trap3d", "fixed3d")
+#: the models a study may name: those with an adapter (:func:`smolu.app.adapters.names`)
+MODELS = _adapters.names()
 #: closures a ``[closure]`` table may name (``mean_field``: ``compare`` adds the hydrodynamic comparison of
-#: :mod:`smolu.compare.hydro`, abp2d in a trap)
+#: :mod:`smolu.compare.hydro` where the model's adapter has one; models with a closure use it in the continuum)
 CLOSURES = ("ideal", "mean_field")
 _FUTURE_CLOSURES: tuple = ()
-_REQUIRED = object()
-_INF = math.inf
+#: a key whose ``models``, ``length`` and ``default`` come from the adapters' ``keys`` declarations
+_PER_MODEL = ("<per model>",)
 
-
-class StudyError(ValueError):
-    """A study file that cannot run: unknown key, wrong type or unphysical value (message names the key)."""
-
-
-class NotAvailableError(RuntimeError):
-    """A feature that the study asks for is not available yet (exit code 2 in the CLI)."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Key:
-    """One key of the schema: ``kind`` in float, int, bool, str, floats, ints, bools; ``length`` of arrays
-    (int or a dict by model); open/closed bounds ``gt/ge/lt/le``; ``choices``; ``models`` that use it;
-    ``default`` (a value, a dict by model, or _REQUIRED)."""
-
-    kind: str
-    doc: str
-    default: Any = None
-    gt: float | None = None
-    ge: float | None = None
-    lt: float | None = None
-    le: float | None = None
-    choices: tuple | None = None
-    length: Any = None
-    models: tuple | None = None
-
-
-def _k(kind, doc, default=None, **kw) -> Key:
-    return Key(kind, doc, default, **kw)
-
-
-_TRAP_MODELS = ("abp2d", "trap3d", "fixed3d")
-SCHEMA: dict = {
+_COMMON: dict = {
     "study": {
-        "model": _k("str", "which Smoluchowski equation: abp2d (x, y, theta), height3d (z, cos theta), trap3d "
-                           "(r, R_hat.p), fixed3d (x, y, z, fixed p)", _REQUIRED, choices=MODELS),
+        "model": _k("str", "which Smoluchowski equation", _REQUIRED, choices=MODELS),
         "name": _k("str", "study name (default: the file name)"),
         "description": _k("str", "free text", ""),
     },
@@ -82,22 +57,21 @@ SCHEMA: dict = {
         "kT": _k("float", "thermal energy [energy]", _REQUIRED, gt=0, lt=_INF),
         "v0": _k("float", "self-propulsion speed, V^A = v0 p [length/time]", 0.0, ge=0, lt=_INF),
         "omega": _k("float", "self-rotation rate about the plane normal [1/time]", 0.0, gt=-_INF, lt=_INF,
-                    models=("abp2d",)),
+                    models=_PER_MODEL),
         "torque": _k("float", "constant torque about the plane normal [force length]", 0.0, gt=-_INF, lt=_INF,
-                     models=("abp2d",)),
-        "force": _k("floats", "constant force (F_x, F_y) [force]", None, gt=-_INF, lt=_INF, length=2,
-                    models=("abp2d",)),
+                     models=_PER_MODEL),
+        "force": _k("floats", "constant force [force]", None, gt=-_INF, lt=_INF, models=_PER_MODEL),
         "orientation": _k("floats", "the fixed orientation p (normalised)", [0.0, 0.0, 1.0], gt=-_INF, lt=_INF,
-                          length=3, models=("fixed3d",)),
+                          models=_PER_MODEL),
         "trap": {
             "stiffness": _k("float", "harmonic trap stiffness k, F = -k (r - r_0) [force/length]", _REQUIRED,
                             gt=0, lt=_INF),
-            "centre": _k("floats", "trap centre r_0 [length] (abp2d: 2 numbers, fixed3d: 3; trap3d: origin only)",
-                         None, gt=-_INF, lt=_INF, length={"abp2d": 2, "fixed3d": 3}, models=("abp2d", "fixed3d")),
+            "centre": _k("floats", "trap centre r_0 [length] (other models: the origin)", None, gt=-_INF, lt=_INF,
+                         models=_PER_MODEL),
         },
         "gravity": {
-            "weight": _k("float", "buoyant weight w, F = -w along the height (abp2d: y, height3d/fixed3d: z) "
-                                  "[force]", _REQUIRED, gt=0, lt=_INF),
+            "weight": _k("float", "buoyant weight w, F = -w along the height (y in 2D, z in 3D) [force]", _REQUIRED,
+                         gt=0, lt=_INF),
         },
         "bottom_heavy": {
             "T0": _k("float", "bottom-heavy torque T = T0 p x z_hat [force length]", _REQUIRED, gt=0, lt=_INF),
@@ -107,12 +81,12 @@ SCHEMA: dict = {
                                      "-k_w (y - high) above high [force/length]", _REQUIRED, gt=0, lt=_INF),
             "low": _k("float", "position of the lower soft wall [length]", _REQUIRED, gt=-_INF, lt=_INF),
             "high": _k("float", "position of the upper soft wall [length]", _REQUIRED, gt=-_INF, lt=_INF),
-            "torque": _k("float", "aligning wall torque Gamma inside the soft walls (abp2d) [force length]", 0.0,
-                         ge=0, lt=_INF, models=("abp2d",)),
+            "torque": _k("float", "aligning wall torque Gamma inside the soft walls [force length]", 0.0,
+                         ge=0, lt=_INF, models=_PER_MODEL),
         },
         "slip": {
-            "V2s": _k("float", "stresslet amplitude V0^(2s) (hydrodynamic ensembles only) [length/time]", 0.0,
-                      gt=-_INF, lt=_INF),
+            "V2s": _k("float", "stresslet amplitude V0^(2s) (hydrodynamic ensembles and closures only) "
+                               "[length/time]", 0.0, gt=-_INF, lt=_INF),
             "V3t": _k("float", "potential-dipole amplitude V0^(3t) (hydrodynamic ensembles only)", 0.0,
                       gt=-_INF, lt=_INF),
             "V3a": _k("float", "amplitude V0^(3a) (hydrodynamic ensembles only)", 0.0, gt=-_INF, lt=_INF),
@@ -122,7 +96,7 @@ SCHEMA: dict = {
     },
     "numerics": {
         "solver": _k("str", "steady (direct sparse solve), euler (explicit, fixed dt, compiled), imex (implicit "
-                            "diffusion), adaptive (error-controlled Euler); time evolution: abp2d only",
+                            "diffusion), adaptive (error-controlled Euler)",
                      "steady", choices=("steady", "euler", "imex", "adaptive")),
         "scheme": _k("str", "face interpolation: central (order 2) or upwind (order 1, positive)", "central",
                      choices=("central", "upwind")),
@@ -133,17 +107,12 @@ SCHEMA: dict = {
         "checkpoint_every": _k("int", "checkpoint the evolving state every this many steps (default: every "
                                       "saved frame)", None, ge=1),
         "grid": {
-            "x": _k("floats", "x range [length]", None, gt=-_INF, lt=_INF, length=2, models=("abp2d", "fixed3d")),
-            "y": _k("floats", "y range [length]", None, gt=-_INF, lt=_INF, length=2, models=("abp2d", "fixed3d")),
-            "z": _k("floats", "height range [length]", None, gt=-_INF, lt=_INF, length=2,
-                    models=("height3d", "fixed3d")),
-            "r_max": _k("float", "outer radius of the trap grid [length]", None, gt=0, lt=_INF, models=("trap3d",)),
-            "shape": _k("ints", "cells per axis: abp2d (nx, ny, ntheta), height3d (nz, nu), trap3d (nr, nu), "
-                                "fixed3d (nx, ny, nz)", _REQUIRED, ge=3, length={"abp2d": 3, "height3d": 2,
-                                                                                 "trap3d": 2, "fixed3d": 3}),
-            "periodic": _k("bools", "periodic spatial axes (false: hard no-flux walls)",
-                           {"abp2d": [False, False], "fixed3d": [False, False, False]},
-                           length={"abp2d": 2, "fixed3d": 3}, models=("abp2d", "fixed3d")),
+            "x": _k("floats", "x range [length]", None, gt=-_INF, lt=_INF, length=2, models=_PER_MODEL),
+            "y": _k("floats", "y range [length]", None, gt=-_INF, lt=_INF, length=2, models=_PER_MODEL),
+            "z": _k("floats", "height range [length]", None, gt=-_INF, lt=_INF, length=2, models=_PER_MODEL),
+            "r_max": _k("float", "outer radius of the trap grid [length]", None, gt=0, lt=_INF, models=_PER_MODEL),
+            "shape": _k("ints", "cells per axis", _REQUIRED, ge=3),
+            "periodic": _k("bools", "periodic spatial axes (false: hard no-flux walls)", None, models=_PER_MODEL),
         },
         "initial": {
             "kind": _k("str", "initial density of a time evolution: uniform or gaussian", "gaussian",
@@ -164,19 +133,21 @@ SCHEMA: dict = {
                                     "compiled ideal path", False),
         "noise": _k("str", "Brownian noise of the hydrodynamic path", "lanczos", choices=("cholesky", "lanczos")),
         "start": _k("floats", "initial position of every particle [length] (default: the trap centre or the "
-                              "origin; height3d: barometric heights above the wall)", None, gt=-_INF, lt=_INF, length=3),
+                              "origin; sedimentation: barometric heights above the wall)", None, gt=-_INF, lt=_INF,
+                    length=3),
         "wall_stiffness": _k("float", "stiffness of the particles' soft wall replacing the continuum's hard wall "
-                                      "at the bottom of the grid (height3d) [force/length]", 300.0, gt=0, lt=_INF,
-                             models=("height3d",)),
+                                      "at the bottom of the grid [force/length]", 300.0, gt=0, lt=_INF,
+                             models=_PER_MODEL),
     },
     "compare": {
         "min_counts": _k("float", "cells with fewer expected particles are left out", 25.0, ge=0, lt=_INF),
     },
     "closure": {
         "name": _k("str", "pair closure of the BBGKY hierarchy (ideal: none; mean_field: compare also runs N "
-                          "particles per trap with RPY hydrodynamics against the mean-field continuum)", "ideal",
-                   choices=CLOSURES + _FUTURE_CLOSURES),
-        "n_particles": _k("int", "particles per trap N of the hydrodynamic comparison", 2, ge=2),
+                          "particles per trap with RPY hydrodynamics against the mean-field continuum, and models "
+                          "with a pair term use it)", "ideal", choices=CLOSURES + _FUTURE_CLOSURES),
+        "n_particles": _k("int", "particles per trap N of the hydrodynamic comparison (models with a pair term: "
+                                 "the number of particles, the mass of the density)", 2, ge=2),
         "realizations": _k("int", "realizations of the hydrodynamic ensemble", 10000, ge=2),
         "steps": _k("int", "relaxation steps of the hydrodynamic ensemble", 2500, ge=1),
         "dt": _k("float", "time step of the hydrodynamic ensemble [time]", 2e-3, gt=0, lt=_INF),
@@ -193,8 +164,71 @@ SCHEMA: dict = {
         "movie": _k("bool", "write movie.mp4 of a time evolution (needs imageio-ffmpeg)", False),
     },
 }
-_OPTIONAL_TABLES = {("physics", "trap"), ("physics", "gravity"), ("physics", "bottom_heavy"), ("physics", "walls"),
+_COMMON_OPTIONAL = {("physics", "trap"), ("physics", "gravity"), ("physics", "bottom_heavy"), ("physics", "walls"),
                     ("physics", "slip"), ("ensemble",), ("compare",)}
+
+
+def _node(schema: dict, dotted: str):
+    parts = dotted.split(".")
+    node = schema
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+    return node, parts[-1]
+
+
+def _build_schema():
+    """:data:`SCHEMA` and the optional tables: the common keys completed by every adapter's declarations
+    (``keys``: which model uses a per-model key, with its length, default and doc; ``new_keys``/``new_tables``:
+    keys only one model has; the shape length of each model; the models of each solver)."""
+    def tables(spec):  # copy the tables, share the (frozen) keys: REQUIRED must stay the same object
+        return {k: tables(v) if isinstance(v, dict) else v for k, v in spec.items()}
+
+    schema = tables(_COMMON)
+    optional = set(_COMMON_OPTIONAL)
+    ads = _adapters.adapters()
+    for ad in ads:
+        for dotted, k in ad.new_keys.items():
+            node, leaf = _node(schema, dotted)
+            if leaf in node:
+                raise ValueError(f"adapter {ad.name!r} redefines the key {dotted}")
+            node[leaf] = dataclasses.replace(k, models=(ad.name,))
+        optional |= {tuple(t.split(".")) for t in ad.new_tables}
+
+    def complete(spec, path):
+        for name, k in spec.items():
+            dotted = f"{path}.{name}" if path else name
+            if isinstance(k, dict):
+                complete(k, dotted)
+            elif k.models == _PER_MODEL:
+                users = [ad for ad in ads if dotted in ad.keys]
+                decl = {ad.name: ad.keys[dotted] for ad in users}
+                lengths = {m: d["length"] for m, d in decl.items() if "length" in d}
+                defaults = {m: d["default"] for m, d in decl.items() if "default" in d}
+                docs = [f"{m}: {d['doc']}" for m, d in decl.items() if "doc" in d]
+                length = k.length
+                if lengths:  # one length for every model that uses the key, else a length per model
+                    same = len(lengths) == len(users) and len(set(lengths.values())) == 1
+                    length = next(iter(lengths.values())) if same else lengths
+                spec[name] = dataclasses.replace(
+                    k, models=tuple(decl), length=length, default=defaults if defaults else k.default,
+                    doc=k.doc + (f" ({'; '.join(docs)})" if docs else ""))
+
+    complete(schema, "")
+    g = schema["numerics"]["grid"]
+    g["shape"] = dataclasses.replace(
+        g["shape"], length={ad.name: ad.shape_length for ad in ads},
+        doc=g["shape"].doc + ": " + ", ".join(f"{ad.name} {ad.shape_doc}" for ad in ads))
+    st = schema["study"]
+    st["model"] = dataclasses.replace(st["model"], doc=st["model"].doc + ": " + ", ".join(
+        f"{ad.name} {ad.doc}" for ad in ads))
+    nu = schema["numerics"]
+    evolving = [ad.name for ad in ads if len(ad.solvers) > 1]
+    nu["solver"] = dataclasses.replace(nu["solver"], doc=nu["solver"].doc + f"; time evolution: {', '.join(evolving)}")
+    return schema, optional
+
+
+SCHEMA, _OPTIONAL_TABLES = _build_schema()
+_PHYSICS_TABLES = tuple(k for k, v in SCHEMA["physics"].items() if isinstance(v, dict))
 _KINDS = {"float": "a number", "int": "an integer", "bool": "true or false", "str": "a string",
           "floats": "an array of numbers", "ints": "an array of integers", "bools": "an array of booleans"}
 
@@ -202,12 +236,14 @@ _KINDS = {"float": "a number", "int": "an integer", "bool": "true or false", "st
 @dataclasses.dataclass
 class Study:
     """A validated study: ``data`` (every table with defaults filled in), the TOML ``text`` it came from, its
-    ``path`` and the ``overrides`` applied (dotted key -> value)."""
+    ``path`` and the ``overrides`` applied (dotted key -> value). :attr:`geometry` is built once and shared by
+    everything the study builds (model, ensemble, comparisons)."""
 
     data: dict
     text: str = ""
     path: pathlib.Path | None = None
     overrides: dict = dataclasses.field(default_factory=dict)
+    _geometry: object = dataclasses.field(default=None, repr=False, compare=False)
 
     @property
     def name(self) -> str:
@@ -216,6 +252,22 @@ class Study:
     @property
     def model(self) -> str:
         return self.data["study"]["model"]
+
+    @property
+    def adapter(self):
+        """The model's adapter (:mod:`smolu.app.adapters`)."""
+        return _adapters.get(self.model)
+
+    @property
+    def geometry(self):
+        """The fluid geometry, :class:`particles.Unbounded` (radius, viscosity), built on first use and cached;
+        the mobilities ``mu_t``, ``mu_r`` of every part of the study come from it."""
+        if self._geometry is None:
+            import particles
+
+            ph = self.data["physics"]
+            self._geometry = particles.Unbounded(radius=ph["radius"], viscosity=ph["viscosity"])
+        return self._geometry
 
     def __getitem__(self, key: str):
         return self.data[key]
@@ -344,19 +396,22 @@ def _walk(schema: dict, raw: dict, path: str, model: str | None, errors: list) -
 
 
 def _model_rules(d: dict, errors: list) -> None:
-    """Cross-key rules: which forces and grids each model understands, and the solver constraints."""
+    """Cross-key rules: which forces and grids each model understands (its adapter's declarations), the solver
+    constraints, and the adapter's own rules (:meth:`smolu.app.adapters.Adapter.rules`)."""
     model = d["study"]["model"]
+    ad = _adapters.get(model)
     ph, nu, grid = d["physics"], d["numerics"], d["numerics"]["grid"]
-    allowed = {"abp2d": {"trap", "gravity", "walls"}, "height3d": {"gravity", "bottom_heavy"},
-               "trap3d": {"trap"}, "fixed3d": {"trap", "gravity"}}[model]
-    for table in ("trap", "gravity", "bottom_heavy", "walls"):
+    allowed = ad.tables
+    for table in _PHYSICS_TABLES:
+        if table in ("slip",):
+            continue
         if ph.get(table) is not None and table not in allowed:
             errors.append(f"[physics.{table}] is not part of model {model!r} (it understands: "
                           f"{', '.join(sorted(allowed)) or 'none'})")
-    if model == "trap3d" and ph.get("trap") is None:
-        errors.append("model 'trap3d' needs [physics.trap] (stiffness > 0)")
-    need = {"abp2d": ("x", "y"), "height3d": ("z",), "trap3d": ("r_max",), "fixed3d": ("x", "y", "z")}[model]
-    for key in need:
+    for table, what in ad.required_tables.items():
+        if ph.get(table) is None:
+            errors.append(f"model {model!r} needs [physics.{table}] ({what})")
+    for key in ad.grid_keys:
         if key in grid and grid[key] is None:
             errors.append(f"missing key numerics.grid.{key} (needed by model {model!r})")
     for key in ("x", "y", "z"):
@@ -364,24 +419,17 @@ def _model_rules(d: dict, errors: list) -> None:
         if rng is not None and not rng[0] < rng[1]:
             errors.append(f"numerics.grid.{key} = {rng} must be increasing: {key}[0] < {key}[1]")
     walls = ph.get("walls")
-    if walls is not None and model == "abp2d":
+    if walls is not None:
         if walls["low"] is not None and walls["high"] is not None and not walls["low"] < walls["high"]:
             errors.append(f"physics.walls.low = {walls['low']} must be < physics.walls.high = {walls['high']}")
-    if model == "abp2d" and ph.get("trap") is not None and grid.get("periodic") and any(grid["periodic"]):
-        errors.append("a harmonic trap needs hard walls: numerics.grid.periodic must be [false, false]")
-    if model == "fixed3d" and ph.get("orientation") is not None and not any(ph["orientation"]):
-        errors.append("physics.orientation must be a non-zero vector")
     if nu["solver"] != "steady":
-        if model != "abp2d":
-            errors.append(f"numerics.solver = {nu['solver']!r} is available for model 'abp2d' only; model "
+        if nu["solver"] not in ad.solvers:
+            which = ", ".join(repr(a.name) for a in _adapters.adapters() if nu["solver"] in a.solvers)
+            errors.append(f"numerics.solver = {nu['solver']!r} is available for model {which} only; model "
                           f"{model!r} has the direct steady solver (solver = \"steady\")")
         if nu["t_end"] is None:
             errors.append(f"missing key numerics.t_end (end time of the {nu['solver']} evolution, > 0)")
-    slip = ph.get("slip")
-    ens = d.get("ensemble")
-    if slip is not None and any(slip.values()) and not (ens is not None and ens.get("hydrodynamics")):
-        errors.append("[physics.slip] modes act only through hydrodynamic interactions: set "
-                      "ensemble.hydrodynamics = true or remove them")
+    ad.rules(d, errors)
 
 
 def validate(raw: dict, *, name: str | None = None) -> dict:
@@ -497,77 +545,28 @@ def schema_text() -> str:
 
 # ---------------------------------------------------------------------------------------------- builders
 def build_fluid(study: Study):
-    """The geometry: :class:`particles.Unbounded` (radius, viscosity)."""
-    import particles
-
-    return particles.Unbounded(radius=study["physics"]["radius"], viscosity=study["physics"]["viscosity"])
-
-
-def _trap(study):
-    t = study["physics"]["trap"]
-    if t is None:
-        return 0.0, None
-    return t["stiffness"], t["centre"]
+    """The geometry of the study (:attr:`Study.geometry`, built once)."""
+    return study.geometry
 
 
 def build_grid(study: Study):
-    """The py-pde grid of the model (:func:`smolu.make_grid`, :func:`smolu.make_height_grid`, ...)."""
-    import pde
-
-    from ..models.abp2d import make_grid
-    from ..models.height3d import make_height_grid
-    from ..models.trap3d import make_trap_grid
-
-    g = study["numerics"]["grid"]
-    m = study.model
-    if m == "abp2d":
-        return make_grid(g["x"], g["y"], g["shape"], periodic=g["periodic"])
-    if m == "height3d":
-        return make_height_grid(g["z"], g["shape"])
-    if m == "trap3d":
-        return make_trap_grid(g["r_max"], g["shape"])
-    return pde.CartesianGrid([tuple(g["x"]), tuple(g["y"]), tuple(g["z"])], list(g["shape"]),
-                             periodic=list(g["periodic"]))
+    """The py-pde grid of the model (its adapter's :meth:`~smolu.app.adapters.Adapter.grid`)."""
+    return study.adapter.grid(study)
 
 
 def build_equation(study: Study):
-    """The PDE object of the model (:class:`smolu.ABP2D`, ...), its errors re-raised with the study keys."""
-    from ..models.abp2d import ABP2D
-    from ..models.fixed3d import ABPFixed3D
-    from ..models.height3d import ABPHeight3D
-    from ..models.trap3d import ABPTrap3D
-
-    ph = study["physics"]
-    fluid = build_fluid(study)
-    k, centre = _trap(study)
-    weight = ph["gravity"]["weight"] if ph["gravity"] else 0.0
-    scheme = study["numerics"]["scheme"]
-    m = study.model
+    """The model object of the study (its adapter's ``build_model``), its errors re-raised with the study keys."""
     try:
-        if m == "abp2d":
-            force = np.array(ph["force"] or [0.0, 0.0], float)
-            force[1] -= weight  # y is the height
-            w = ph["walls"]
-            return ABP2D(fluid, kT=ph["kT"], v0=ph["v0"], omega=ph["omega"], trap_stiffness=k,
-                         trap_centre=tuple(centre or (0.0, 0.0)), force=tuple(force), torque=ph["torque"],
-                         scheme=scheme, wall_stiffness=w["stiffness"] if w else 0.0,
-                         walls=(w["low"], w["high"]) if w else None, wall_torque=w["torque"] if w else 0.0)
-        if m == "height3d":
-            t0 = ph["bottom_heavy"]["T0"] if ph["bottom_heavy"] else 0.0
-            return ABPHeight3D(fluid, kT=ph["kT"], v0=ph["v0"], weight=weight, T0=t0, scheme=scheme)
-        if m == "trap3d":
-            return ABPTrap3D(fluid, kT=ph["kT"], v0=ph["v0"], trap_stiffness=k, scheme=scheme)
-        return ABPFixed3D(fluid, kT=ph["kT"], v0=ph["v0"], orientation=tuple(ph["orientation"]), trap_stiffness=k,
-                          trap_centre=tuple(centre or (0.0, 0.0, 0.0)), weight=weight, scheme=scheme)
+        return study.adapter.build_model(study)
     except ValueError as e:
-        raise StudyError(f"[physics] of model {m!r}: {e}") from None
+        raise StudyError(f"[physics] of model {study.model!r}: {e}") from None
 
 
 def time_grid(study: Study, equation, grid) -> dict:
     """Steps of a time evolution: ``frames`` saved frames, ``steps_per_frame`` solver steps of ``dt`` each
     (``dt`` shortened so that frames * steps_per_frame * dt = t_end), ``checkpoint_every`` steps.
 
-    The explicit bound (euler: :meth:`ABP2D.stable_dt`, imex: :meth:`ABP2D.advection_dt`) is checked here,
+    The explicit bound (euler: ``equation.stable_dt``, imex: ``equation.advection_dt``) is checked here,
     before anything runs. The adaptive solver takes one step per frame (its own substeps inside)."""
     nu = study["numerics"]
     solver, t_end = nu["solver"], nu["t_end"]
@@ -588,76 +587,25 @@ def time_grid(study: Study, equation, grid) -> dict:
 
 
 def build_initial(study: Study, grid):
-    """Initial density (unit mass) of a time evolution: uniform, or a gaussian of ``width`` about the trap
-    centre (or the grid centre), uniform in theta."""
-    import pde
-
-    ini = study["numerics"]["initial"]
-    if ini["kind"] == "uniform":
-        data = np.ones(grid.shape)
-    else:
-        _, centre = _trap(study)
-        c = centre if centre is not None else [0.5 * (lo + hi) for lo, hi in grid.axes_bounds[:2]]
-        x, y, _ = np.meshgrid(*grid.axes_coords, indexing="ij")
-        data = np.exp(-((x - c[0]) ** 2 + (y - c[1]) ** 2) / (2 * ini["width"] ** 2))
-    data /= data.sum() * float(np.prod(grid.discretization))
-    return pde.ScalarField(grid, data)
+    """Initial state (unit mass) of a time evolution (the adapter's ``initial_state``)."""
+    return study.adapter.initial_state(study, grid)
 
 
 def build_particle_fields(study: Study):
     """The body forces of the particle ensemble (:mod:`particles.fields`) and the plane of motion
-    (normal vector or None for 3D). The continuum's hard walls become stiff soft walls for the particles."""
-    from particles import fields as F
-
-    ph = study["physics"]
-    m = study.model
-    k, centre = _trap(study)
-    parts = []
-    if m == "abp2d":
-        if ph["walls"] is not None:
-            raise NotAvailableError("particle ensembles of model 'abp2d' with soft walls in y are not available "
-                                    "yet (the compiled path has one wall along z)")
-        if ph["gravity"] is not None:
-            raise NotAvailableError("particle ensembles of 2D sedimentation (model 'abp2d' with gravity) are not "
-                                    "available yet; use model 'height3d'")
-        if any(study["numerics"]["grid"]["periodic"]):
-            raise NotAvailableError("particle ensembles on periodic abp2d grids are not available yet")
-        if k:
-            parts.append(F.HarmonicTraps(k, [*(centre or (0.0, 0.0)), 0.0]))
-        if ph["force"] is not None and any(ph["force"]):
-            parts.append(F.ConstantForce([*ph["force"], 0.0]))
-        # self-rotation omega about the plane normal is the torque omega/mu_R (ws p would turn p about itself)
-        tz = ph["torque"] + ph["omega"] / build_fluid(study).mu_r
-        if tz:
-            parts.append(F.ConstantTorque([0.0, 0.0, tz]))
-        plane = (0.0, 0.0, 1.0)
-    elif m == "height3d":
-        if ph["gravity"] is not None:
-            parts.append(F.Gravity(ph["gravity"]["weight"]))
-        if ph["bottom_heavy"] is not None:
-            parts.append(F.BottomHeavy(ph["bottom_heavy"]["T0"]))
-        parts.append(F.HarmonicWall(study["ensemble"]["wall_stiffness"], height=study["numerics"]["grid"]["z"][0]))
-        plane = None
-    elif m == "trap3d":
-        parts.append(F.HarmonicTraps(k))
-        plane = None
-    else:
-        raise NotAvailableError("particle ensembles of model 'fixed3d' are not available (the orientation is "
-                                "held fixed only in the continuum limit T0 -> inf)")
-    fields = None
-    for p in parts:
-        fields = p if fields is None else fields + p
-    return fields, plane
+    (normal vector or None for 3D), from the adapter; NotAvailableError where the model has no ensemble."""
+    return study.adapter.particle_fields(study)
 
 
 def ensemble_setup(study: Study) -> dict:
     """Keyword arguments of :func:`particles.brownian.run_ideal_ensemble` / ``run_hydro_ensemble`` (less
     ``n_steps``, checkpoint and sampling), with the initial positions and orientations (random, in the plane
-    for 2D, drawn from ``ensemble.seed``)."""
+    for 2D, drawn from ``ensemble.seed``) and the study's geometry."""
     ens = study["ensemble"]
     if ens is None:
         raise StudyError("the study has no [ensemble] table (realizations, steps, dt)")
-    fields, plane = build_particle_fields(study)
+    ad = study.adapter
+    fields, plane = ad.particle_fields(study)
     ph = study["physics"]
     n = ens["particles"]
     start = ens["start"]
@@ -665,19 +613,7 @@ def ensemble_setup(study: Study) -> dict:
     m = ens["realizations"]
     heights = None
     if start is None:
-        _, centre = _trap(study)
-        if study.model == "height3d":
-            # heights drawn from the barometric law of the effective diffusivity D_T + v0^2/(6 D_R) (close to
-            # the steady profile, so that the slow filling of the tail is not part of the run)
-            fluid = build_fluid(study)
-            v_s = fluid.mu_t * (ph["gravity"]["weight"] if ph["gravity"] else 0.0)
-            d_eff = ph["kT"] * fluid.mu_t + ph["v0"] ** 2 / (6 * ph["kT"] * fluid.mu_r)
-            z0 = study["numerics"]["grid"]["z"][0]
-            start = [0.0, 0.0, z0 + ph["radius"]]
-            if v_s > 0:
-                heights = z0 + rng.exponential(d_eff / v_s, size=(m, n))
-        else:
-            start = [*(centre or (0.0, 0.0)), 0.0][:3] if study.model == "abp2d" else [0.0, 0.0, 0.0]
+        start, heights = ad.ensemble_start(study, rng, m, n)
     if plane is not None:
         th = rng.uniform(0, 2 * np.pi, size=(m, n))
         ori = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], -1)
@@ -689,11 +625,10 @@ def ensemble_setup(study: Study) -> dict:
         pos[..., 2] = heights
     if n > 1 and ens["hydrodynamics"]:
         pos = pos + 4 * ph["radius"] * np.arange(n)[None, :, None] * np.array([1.0, 0, 0])
-    kw = dict(fluid=build_fluid(study), positions=pos, orientations=ori, realizations=m, kT=ph["kT"],
+    kw = dict(fluid=study.geometry, positions=pos, orientations=ori, realizations=m, kT=ph["kT"],
               dt=ens["dt"], seed=ens["seed"], fields=fields, plane=plane)
+    # omega: the self-rotation rate (about the plane normal in 2D), Omega^A, not a torque
+    kw.update(v0=ph["v0"], omega=ph.get("omega") or 0.0)
     if ens["hydrodynamics"]:
-        slip = {"vs": ph["v0"], **{k: v for k, v in (ph["slip"] or {}).items() if v}}
-        kw.update(slip=slip, noise=ens["noise"])
-    else:
-        kw.update(vs=ph["v0"])
+        kw.update(slip={k: v for k, v in (ph["slip"] or {}).items() if v}, noise=ens["noise"])
     return kw

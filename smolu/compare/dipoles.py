@@ -64,14 +64,14 @@ def compare_confined_dipoles(fluid, *, kT: float, confinement, n_particles: int,
     from closures import registry
 
     # a closed system of N: c2 = (1 - 1/N) c1 c1 g (the particles' g is normalised the same way)
-    eq = ConfinedDipoles3D(fluid, kT=kT, confinement=confinement, slip={"V2s": V2s} if V2s else None,
+    eq = ConfinedDipoles3D(fluid, kT=kT, fields=confinement, slip={"V2s": V2s} if V2s else None,
                            closure=registry.get("mean_field", n_particles=n))
     st = eq.steady_state(grid, mass=n)
-    cont = ConfinedDipoles3D.moments(st)["anisotropy"]
+    cont = eq.moments(st)["anisotropy"]
     p_cont = eq.sphere_pressure(st, theta, radius=a, part="active", n_phi=16, supersample=1)
 
     rng = np.random.default_rng(seed)
-    init, step = make_fixed_orientation_integrator(fluid, kT=kT, dt=dt, V2s=V2s, confinement=confinement,
+    init, step = make_fixed_orientation_integrator(fluid, kT=kT, dt=dt, slip={"V2s": V2s}, fields=confinement,
                                                    max_jump=3.0 * fluid.radius)
     state = step(init(rng.normal(scale=big_r / 2, size=(realizations, n, 3)), seed=seed), steps)
     z2, x2 = np.zeros(realizations), np.zeros(realizations)
@@ -106,8 +106,8 @@ def compare_confined_dipoles(fluid, *, kT: float, confinement, n_particles: int,
                     "tabulated_oriented_none": tabulated_from_ensemble(allc, ori, fluid, oriented=True, steric="none",
                                                                        **kw)}
         for name, cl in closures.items():
-            eq_t = ConfinedDipoles3D(fluid, kT=kT, confinement=confinement, closure=cl,
+            eq_t = ConfinedDipoles3D(fluid, kT=kT, fields=confinement, closure=cl,
                                      slip={"V2s": V2s} if V2s else None)
-            tab[name] = float(ConfinedDipoles3D.moments(eq_t.steady_state(grid, mass=n))["anisotropy"])
+            tab[name] = float(eq_t.moments(eq_t.steady_state(grid, mass=n))["anisotropy"])
     return DipoleComparison(float(V2s), float(ratio), se, float(cont), theta, vals.mean(0),
                             vals.std(0, ddof=1) / np.sqrt(len(pick)), np.asarray(p_cont), a, tab)

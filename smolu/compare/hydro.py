@@ -116,8 +116,11 @@ def compare_trap_hydrodynamics(fluid, *, kT: float, v0: float, trap_stiffness: f
         r_edges = np.linspace(0.0, 3.0 * np.sqrt(r2_exact), 16)
     r_edges = np.asarray(r_edges, float)
 
-    kw = dict(kT=kT, v0=v0, trap_stiffness=trap_stiffness, scheme="central")
-    lin = ABP2D(fluid, **kw).steady_state(grid, mass=n)
+    from particles.fields import HarmonicTraps
+
+    kw = dict(kT=kT, v0=v0, fields=HarmonicTraps(trap_stiffness), scheme="central")
+    one = ABP2D(fluid, **kw)  # the one-body model: its moments are those of every density below
+    lin = one.steady_state(grid, mass=n)
     mf = ABP2D(fluid, closure=registry.get("mean_field", n_particles=n), **kw).steady_state(grid, mass=n, tol=1e-8)
     ev = ABP2D(fluid, closure=registry.get("excluded_volume", n_particles=n), **kw).steady_state(grid, mass=n,
                                                                                                   tol=1e-8)
@@ -127,7 +130,10 @@ def compare_trap_hydrodynamics(fluid, *, kT: float, v0: float, trap_stiffness: f
     pos[..., :2] = rng.normal(scale=np.sqrt(want["x2"]), size=(realizations, n, 2))
     th = rng.uniform(0, 2 * np.pi, size=(realizations, n))
     ori = np.stack([np.cos(th), np.sin(th), np.zeros_like(th)], axis=-1)
-    init, step = make_monolayer_integrator(fluid, kT=kT, dt=dt, vs=v0, trap_stiffness=trap_stiffness,
+    from particles.fields import HarmonicTraps
+
+    init, step = make_monolayer_integrator(fluid, kT=kT, dt=dt, v0=v0,
+                                           fields=HarmonicTraps(trap_stiffness) if trap_stiffness else None,
                                            max_jump=3.0 * fluid.radius)
     state = init(pos, ori, seed=seed)
     total = steps + samples * sample_every
@@ -188,12 +194,12 @@ def compare_trap_hydrodynamics(fluid, *, kT: float, v0: float, trap_stiffness: f
         r_edges=r_edges, continuum_ideal=radial_density(lin, r_edges), continuum_mean_field=radial_density(mf, r_edges),
         continuum_tabulated=radial_density(tb, r_edges), continuum_excluded_volume=radial_density(ev, r_edges),
         continuum_tabulated_oriented=radial_density(to, r_edges),
-        r2_continuum_tabulated=float(ABP2D.moments(tb)["r2"]), r2_continuum_excluded_volume=float(ABP2D.moments(ev)["r2"]),
-        r2_continuum_tabulated_oriented=float(ABP2D.moments(to)["r2"]),
+        r2_continuum_tabulated=float(one.moments(tb)["r2"]), r2_continuum_excluded_volume=float(one.moments(ev)["r2"]),
+        r2_continuum_tabulated_oriented=float(one.moments(to)["r2"]),
         g_r=g_r, g=g, closure_report=report, closure_report_theta=report_theta,
         particles=dens.mean(axis=0), particles_se=dens.std(axis=0, ddof=1) / np.sqrt(realizations),
-        r2_exact_ideal=float(r2_exact), r2_continuum_ideal=float(ABP2D.moments(lin)["r2"]),
-        r2_continuum_mean_field=float(ABP2D.moments(mf)["r2"]), r2_particles=float(r2.mean()),
+        r2_exact_ideal=float(r2_exact), r2_continuum_ideal=float(one.moments(lin)["r2"]),
+        r2_continuum_mean_field=float(one.moments(mf)["r2"]), r2_particles=float(r2.mean()),
         r2_particles_se=float(r2.std(ddof=1) / np.sqrt(realizations)), n_particles=n, realizations=int(realizations),
         picard_iterations=int(getattr(mf, "picard_iterations", 0)))
 
@@ -243,14 +249,16 @@ def compare_trap_release(fluid, *, kT: float, k_initial: float, k_final: float, 
     c0 *= n / (c0.sum() * np.prod(grid.discretization))
     out = {}
     for name, closure in (("ideal", None), ("mean_field", registry.get("mean_field", n_particles=n))):
-        eq = ABP2D(fluid, kT=kT, trap_stiffness=k_final, scheme="central", closure=closure)
+        from particles.fields import HarmonicTraps
+
+        eq = ABP2D(fluid, kT=kT, fields=HarmonicTraps(k_final), scheme="central", closure=closure)
         field = pde.ScalarField(grid, c0.copy())
         h = 0.5 * eq.stable_dt(grid, field.data if closure is not None else None)
         t, vals = 0.0, []
         for tt in times:
             field = eq.evolve(field, tt - t, min(h, tt - t))
             t = tt
-            vals.append(ABP2D.moments(field)["r2"])
+            vals.append(eq.moments(field)["r2"])
         out[name] = np.array(vals)
 
     rng = np.random.default_rng(seed)
@@ -258,7 +266,10 @@ def compare_trap_release(fluid, *, kT: float, k_initial: float, k_final: float, 
     pos[..., :2] = rng.normal(scale=np.sqrt(var0), size=(realizations, n, 2))
     ori = np.zeros_like(pos)
     ori[..., 0] = 1.0
-    init, step = make_monolayer_integrator(fluid, kT=kT, dt=dt, trap_stiffness=k_final, max_jump=3.0 * fluid.radius)
+    from particles.fields import HarmonicTraps
+
+    init, step = make_monolayer_integrator(fluid, kT=kT, dt=dt, fields=HarmonicTraps(k_final),
+                                           max_jump=3.0 * fluid.radius)
     state = init(pos, ori, seed=seed)
     r2, se, done = [], [], 0
     for s in steps:

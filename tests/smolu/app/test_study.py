@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import particles
+from particles import fields as F
 from smolu.app import study as S
 from smolu.models.abp2d import ABP2D, make_grid
 
@@ -63,7 +64,7 @@ def test_defaults_and_the_built_equation_equal_a_hand_built_one():
     assert st["physics"]["radius"] == 1.0 and st["physics"]["viscosity"] == pytest.approx(1 / (8 * np.pi))
     fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
     grid = make_grid((-4, 4), (-4, 4), (12, 12, 8))
-    want = ABP2D(fluid, kT=1.0, v0=2.0, trap_stiffness=0.75, scheme="central").steady_state(grid)
+    want = ABP2D(fluid, kT=1.0, v0=2.0, fields=F.HarmonicTraps(0.75), scheme="central").steady_state(grid)
     got = S.build_equation(st).steady_state(S.build_grid(st))
     np.testing.assert_array_equal(got.data, want.data)
 
@@ -71,8 +72,10 @@ def test_defaults_and_the_built_equation_equal_a_hand_built_one():
 def test_gravity_is_a_force_along_minus_y_in_abp2d():
     text = BASE.replace("[physics.trap]\nstiffness = 0.75", "[physics.gravity]\nweight = 0.5")
     eq = S.build_equation(S.parse_study(text))
-    np.testing.assert_array_equal(eq.force, [0.0, -0.5])
-    assert eq.k == 0.0
+    pts = np.stack(np.meshgrid(np.linspace(-4, 4, 5), np.linspace(-4, 4, 5), [0.0], indexing="ij"), -1)
+    force, _ = eq.forces_torques(pts, [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(force[..., :2], np.broadcast_to([0.0, -0.5], force.shape[:-1] + (2,)))
+    assert not any(isinstance(f, F.HarmonicTraps) for f in eq.field_parts())  # no trap: k = 0
 
 
 @pytest.mark.parametrize("extra, overrides, message", [
@@ -193,7 +196,7 @@ def test_chiral_rotation_reaches_the_particles_as_a_torque():
     text = BASE.replace("[physics.trap]\nstiffness = 0.75", "").replace("v0 = 2.0", "v0 = 0.0\nomega = 1.5")
     st = S.parse_study(text + "[ensemble]\nrealizations = 20000\nsteps = 500\ndt = 0.002\n")
     kw = S.ensemble_setup(st)
-    init, step = make_ideal_integrator(kw["fluid"], kT=1.0, dt=2e-3, vs=kw["vs"], fields=kw["fields"],
+    init, step = make_ideal_integrator(kw["fluid"], kT=1.0, dt=2e-3, v0=kw["v0"], omega=kw["omega"], fields=kw["fields"],
                                        plane=kw["plane"])
     state = step(init(np.zeros((1, 3)), [[1.0, 0, 0]], realizations=20000, seed=4), 500)
     t, d_r = 1.0, kw["fluid"].mu_r
@@ -208,3 +211,51 @@ def test_missing_file_and_not_a_table():
         S.load_study("/nonexistent/study.toml")
     with pytest.raises(S.StudyError, match="physics must be a table"):
         S.parse_study("physics = 1\n[study]\nmodel = \"abp2d\"\n")
+
+
+def test_the_new_models_are_built_from_their_studies_as_by_hand():
+    """harmonic3d and dipoles3d studies build the same model, grid and steady state as the library calls."""
+    from closures import registry
+    from smolu.models.dipoles3d import ConfinedDipoles3D
+    from smolu.models.harmonic3d import ABPHarmonic3D
+
+    studies = pathlib.Path(__file__).parents[3] / "examples" / "studies"
+    st = S.load_study(studies / "harmonic3d_trap.toml", quick=True)
+    fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
+    eq = ABPHarmonic3D(fluid, kT=1.0, v0=1.0, fields=F.HarmonicTraps(0.75, [0.0, 0.0, 0.0]), scheme="upwind", L=2)
+    grid = ABPHarmonic3D.make_grid([(-3.5, 3.5)] * 3, (7, 7, 7))
+    assert S.build_grid(st) == grid
+    np.testing.assert_array_equal(S.build_equation(st).steady_state(S.build_grid(st)).data,
+                                  eq.steady_state(grid).data)
+
+    st = S.load_study(studies / "dipoles3d_confined.toml", quick=True)
+    fluid = particles.Unbounded(radius=1.0, viscosity=1 / (6 * np.pi))
+    eq = ConfinedDipoles3D(fluid, kT=1.0, fields=F.SphericalConfinement(4.0, 2.0), slip={"V2s": 1.0},
+                           closure=registry.get("mean_field", n_particles=20))
+    grid = ConfinedDipoles3D.make_grid([(-6.0, 6.0)] * 3, (12, 12, 12))
+    assert S.build_grid(st) == grid
+    model = S.build_equation(st)
+    np.testing.assert_array_equal(st.adapter.solve_steady(st, model, grid).data, eq.steady_state(grid, mass=20).data)
+
+
+@pytest.mark.parametrize("change, message", [
+    (("radius = 4.0", "r2 = 4.0"), "missing key physics.confinement.radius"),
+    (("form = \"smooth\"", "form = \"paper\""), "physics.confinement.form = 'paper' needs physics.confinement.r_max"),
+    (("name = \"mean_field\"", "name = \"ideal\""), "[physics.slip] modes of model 'dipoles3d' act through the pair"),
+    (("[physics.slip]", "[physics.trap]\nstiffness = 1.0\n[physics.slip]"),
+     "[physics.trap] is not part of model 'dipoles3d'"),
+    (("[physics.confinement]", "[physics.walls]\nstiffness = 1.0\nlow = 0.0\nhigh = 1.0\n[physics.confinement]"),
+     "[physics.walls] is not part of model 'dipoles3d'"),
+    (("shape = [20, 20, 20]", "shape = [20, 20]"), "numerics.grid.shape must have 3 entries for model 'dipoles3d'"),
+])
+def test_the_dipoles_study_rules(change, message):
+    text = (pathlib.Path(__file__).parents[3] / "examples" / "studies" / "dipoles3d_confined.toml").read_text()
+    with pytest.raises(S.StudyError) as err:
+        S.parse_study(text.replace(*change))
+    assert message in str(err.value)
+
+
+def test_study_builds_its_geometry_once():
+    st = parse()
+    assert st.geometry is st.geometry is S.build_fluid(st)
+    assert S.build_equation(st).geometry is st.geometry

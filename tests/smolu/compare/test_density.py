@@ -15,21 +15,21 @@ V0, K = 2.0, 0.75
 
 @pytest.fixture(scope="module")
 def ensemble():
-    init, step = make_ideal_integrator(FLUID, kT=1.0, dt=2e-3, vs=V0, fields=F.HarmonicTraps(K), plane=(0, 0, 1))
+    init, step = make_ideal_integrator(FLUID, kT=1.0, dt=2e-3, v0=V0, fields=F.HarmonicTraps(K), plane=(0, 0, 1))
     st = init(np.zeros((1, 3)), [[1.0, 0, 0]], realizations=50_000, seed=3)
     return step(st, 4000)  # 8 relaxation times
 
 
 def test_trap_density_agrees_within_statistics(ensemble):
     grid = make_grid((-8, 8), (-8, 8), (40, 40, 20))
-    c = ABP2D(FLUID, kT=1.0, v0=V0, trap_stiffness=K, scheme="central").steady_state(grid)
+    c = ABP2D(FLUID, kT=1.0, v0=V0, fields=F.HarmonicTraps(K), scheme="central").steady_state(grid)
     for marginal in ((2,), (1,)):  # (x, y) and (x, theta) densities
         cmp_ = compare_density(c, ensemble.positions, ensemble.orientations, marginal=marginal)
         assert cmp_.cells > 200
         assert cmp_.chi2_per_dof < 1 + 5 * np.sqrt(2 / cmp_.cells)  # chi^2/dof = 1 +- sqrt(2/dof)
         assert cmp_.max_abs_z < 5.5
     # the metric discriminates: a continuum with a 20 % different speed is rejected
-    wrong = ABP2D(FLUID, kT=1.0, v0=1.2 * V0, trap_stiffness=K, scheme="central").steady_state(grid)
+    wrong = ABP2D(FLUID, kT=1.0, v0=1.2 * V0, fields=F.HarmonicTraps(K), scheme="central").steady_state(grid)
     assert compare_density(wrong, ensemble.positions, ensemble.orientations, marginal=(2,)).chi2_per_dof > 2
 
 
@@ -42,7 +42,7 @@ def test_sedimentation_particles_stay_in_the_continuum_steady_state():
 
     v0, w, lz = 2.0, 0.75, 24.0
     grid = make_grid((0, 1), (0, lz), (3, 64, 16), periodic=(True, False))
-    field = ABP2D(FLUID, kT=1.0, v0=v0, force=(0.0, -w), scheme="central").steady_state(grid)
+    field = ABP2D(FLUID, kT=1.0, v0=v0, fields=F.ConstantForce([0.0, -w, 0.0]), scheme="central").steady_state(grid)
     rng = np.random.default_rng(11)
     m = 60_000
     prob = field.data.sum(axis=0).ravel()
@@ -54,7 +54,7 @@ def test_sedimentation_particles_stay_in_the_continuum_steady_state():
     pos = np.stack([rng.uniform(size=m), np.zeros(m), z], 1)[:, None, :]
     ori = np.stack([np.cos(th), np.zeros(m), np.sin(th)], 1)[:, None, :]
     # the continuum has a hard no-flux wall at 0; the particles a stiff soft wall (penetration ~ 0.01)
-    init, step = make_ideal_integrator(FLUID, kT=1.0, dt=1e-3, vs=v0, fields=F.Gravity(w) + F.HarmonicWall(300.0),
+    init, step = make_ideal_integrator(FLUID, kT=1.0, dt=1e-3, v0=v0, fields=F.Gravity(w) + F.HarmonicWall(300.0),
                                        plane=(0.0, 1.0, 0.0))
     st = step(init(pos, ori, seed=12), 3000)  # 3 / D_R
     p = st.positions[:, 0]

@@ -1,0 +1,104 @@
+"""Adapter of :class:`smolu.models.dipoles3d.ConfinedDipoles3D`: N active dipoles with a fixed orientation in a
+spherical confinement, with the pair closure of ``[closure]`` (section `sec:Active-pressure`).
+
+Study: ``[physics.confinement]`` (required: ``radius`` R, ``strength``, ``form``, ``r_max``), ``physics.orientation``
+(3,), ``[physics.gravity]``, ``[physics.slip]`` (V2s, ... through the hydrodynamic closure), ``[closure]``
+(``name``, ``n_particles`` N: the mass of the density); closed grid ``x``, ``y``, ``z``,
+``shape = (nx, ny, nz)``; the steady solver (Anderson fixed point). Summary: the second moments and the
+anisotropy ``<z^2>/<x^2>`` (1 for an isotropic cloud; below 1 oblate, above prolate).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Adapter, field_sum
+from ..schema import INF, REQUIRED, key
+
+__all__ = ["Dipoles3DAdapter"]
+
+
+class Dipoles3DAdapter(Adapter, model="dipoles3d"):
+    doc = "(x, y, z, fixed p, N confined dipoles with a pair closure)"
+    tables = frozenset({"gravity", "confinement", "slip"})
+    required_tables = {"confinement": "radius > 0, strength > 0"}
+    grid_keys = ("x", "y", "z")
+    shape_doc = "(nx, ny, nz)"
+    shape_length = 3
+    keys = {"physics.orientation": {"length": 3}, "numerics.grid.x": {}, "numerics.grid.y": {},
+            "numerics.grid.z": {}}
+    new_tables = ("physics.confinement",)
+    new_keys = {
+        "physics.confinement.radius": key("float", "radius R of the spherical confinement [length]", REQUIRED,
+                                          gt=0, lt=INF),
+        "physics.confinement.strength": key("float", "strength k_c of the confinement (smooth: U = (k_c/2)(r - R)^2 "
+                                                     "for r > R [force/length]; paper: k_c exp(1/(R - r))/(R_max - r))",
+                                            REQUIRED, gt=0, lt=INF),
+        "physics.confinement.form": key("str", "smooth or paper (the printed potential, diverging at r_max)",
+                                        "smooth", choices=("smooth", "paper")),
+        "physics.confinement.r_max": key("float", "outer radius R_max > R of the paper's form [length]", None, gt=0,
+                                         lt=INF),
+    }
+
+    def rules(self, data, errors):
+        ph = data["physics"]
+        conf = ph.get("confinement")
+        if conf is not None and conf.get("form") == "paper" and conf.get("r_max") is None:
+            errors.append("physics.confinement.form = 'paper' needs physics.confinement.r_max > radius")
+        slip = ph.get("slip")
+        if slip is not None and any(slip.values()) and data["closure"]["name"] == "ideal":
+            errors.append(f"[physics.slip] modes of model {self.name!r} act through the pair closure: set "
+                          "closure.name = \"mean_field\" or remove them")
+        if ph.get("orientation") is not None and not any(ph["orientation"]):
+            errors.append("physics.orientation must be a non-zero vector")
+
+    def confinement(self, study):
+        from particles.fields import SphericalConfinement
+
+        c = study["physics"]["confinement"]
+        return SphericalConfinement(c["radius"], c["strength"], r_max=c["r_max"], form=c["form"])
+
+    def fields(self, study):
+        from particles import fields as F
+
+        w = self.weight(study)
+        return field_sum([self.confinement(study), F.Gravity(w) if w else None])
+
+    def model_kwargs(self, study):
+        from closures import registry
+
+        cl = study["closure"]
+        closure = None if cl["name"] == "ideal" else registry.get(cl["name"], n_particles=cl["n_particles"])
+        slip = {k: v for k, v in (study["physics"]["slip"] or {}).items() if v} or None
+        return {"closure": closure, "slip": slip, "orientation": tuple(study["physics"]["orientation"])}
+
+    def solve_steady(self, study, model, grid):
+        return model.steady_state(grid, mass=float(study["closure"]["n_particles"]))
+
+    def summary(self, study, eq, field, vals, lines):
+        mo = eq.moments(field)
+        info = getattr(eq, "solver_info", None) or {}
+        vals.update(mass=mo["mass"], mean=[mo[f"mean_{q}"] for q in "xyz"], x2=mo["x2"], y2=mo["y2"], z2=mo["z2"],
+                    anisotropy=mo["anisotropy"], iterations=int(info.get("iterations", getattr(field, "iterations", 0))))
+        slip = {k: v for k, v in (study["physics"]["slip"] or {}).items() if v}
+        lines.append(f"N = {mo['mass']:.12g} particles, closure {study['closure']['name']}, slip "
+                     f"{', '.join(f'{k} = {v:g}' for k, v in slip.items()) or 'none'}: <x^2> = {mo['x2']:.5g}, "
+                     f"<y^2> = {mo['y2']:.5g}, <z^2> = {mo['z2']:.5g}, anisotropy <z^2>/<x^2> = "
+                     f"{mo['anisotropy']:.5f} ({vals['iterations']} fixed-point iterations)")
+
+    def plot_continuum(self, study, times, fields, when):
+        from .. import plots as P
+
+        field = fields[-1]
+        g = field.grid
+        h = g.discretization
+        (x0, x1), _, (z0, z1) = g.axes_bounds
+        fig, ax = P.subplots(1, 2, figsize=(10, 4.4))
+        P.density_map(ax[0], field.data.sum(axis=1) * h[1], [x0, x1, z0, z1],
+                      title=f"rho(x, z) (y-integrated), {when}", xlabel="x / b", ylabel="z / b")
+        for a in range(3):
+            other = tuple(b for b in range(3) if b != a)
+            P.profile(ax[1], g.axes_coords[a], field.data.sum(axis=other) * float(np.prod([h[b] for b in other])),
+                      xlabel="position / b", ylabel="marginal density", title="marginals along x, y, z")
+        ax[1].legend(["x", "y", "z"])
+        return [("continuum.png", fig)]
