@@ -114,16 +114,21 @@ def run_ideal(pos, ori, rng, nsteps, dt, mu_t, mu_r, kT, v0, omega, trap_k, cent
                     fail_step[m] = step
                     fail_particle[m] = i
                     break
-                buf[i, 0] = x + dx
-                buf[i, 1] = y + dy
-                buf[i, 2] = z + dz
-                buf[i, 3], buf[i, 4], buf[i, 5] = _rotate(px, py, pz, tx, ty, tz)
+                if n == 1:  # one particle: it passed, nothing else to hold back (no buffer traffic)
+                    pos[m, 0, 0], pos[m, 0, 1], pos[m, 0, 2] = x + dx, y + dy, z + dz
+                    ori[m, 0, 0], ori[m, 0, 1], ori[m, 0, 2] = _rotate(px, py, pz, tx, ty, tz)
+                else:
+                    buf[i, 0] = x + dx
+                    buf[i, 1] = y + dy
+                    buf[i, 2] = z + dz
+                    buf[i, 3], buf[i, 4], buf[i, 5] = _rotate(px, py, pz, tx, ty, tz)
             if status[m] != OK:
                 break
-            for i in range(n):
-                for a in range(3):
-                    pos[m, i, a] = buf[i, a]
-                    ori[m, i, a] = buf[i, 3 + a]
+            if n > 1:
+                for i in range(n):
+                    for a in range(3):
+                        pos[m, i, a] = buf[i, a]
+                        ori[m, i, a] = buf[i, 3 + a]
 
 
 @jit(parallel=True)
