@@ -59,6 +59,7 @@ __all__ = [
     "Switched",
     "PeriodicSwitch",
     "periodic_switch",
+    "LinearMotion",
 ]
 
 
@@ -327,6 +328,8 @@ class HarmonicTraps(Field):
 
     def __repr__(self) -> str:
         k = _name(self.k) if callable(self.k) else self.k
+        if isinstance(self.centres, LinearMotion):
+            return f"HarmonicTraps(k={k}, centres={self.centres!r})"
         if callable(self.centres):
             return f"HarmonicTraps(k={k}, centres={_name(self.centres)})"
         return f"HarmonicTraps(k={k}, n={len(np.atleast_2d(self.centres))})"
@@ -824,3 +827,23 @@ def periodic_switch(period: float, on_fraction: float, phase: float = 0.0) -> Pe
     """The schedule of on/off traps (Rex-Loewen style): 1 during the first ``on_fraction`` of each
     period [time], 0 for the rest; periods start at ``phase + n period``. Use with :class:`Switched`."""
     return PeriodicSwitch(period, on_fraction, phase)
+
+
+class LinearMotion:
+    """A trap centre moving at constant velocity, ``R^0(t) = origin + velocity t``: pass it as the ``centres`` of
+    :class:`HarmonicTraps` (a dragged trap). Its repr holds both vectors, so runs with different motions have
+    different parameters.
+
+    Args:
+        origin ((3,) or (K, 3) ndarray): centres at t = 0 [length]. velocity ((3,) ndarray): [length/time].
+    """
+
+    def __init__(self, origin, velocity):
+        self.origin = HarmonicTraps._check_centres(origin, "origin")
+        self.velocity = _v.array(np.asarray(velocity, float), "velocity", (3,))
+
+    def __call__(self, t) -> np.ndarray:
+        return self.origin + self.velocity * float(t)
+
+    def __repr__(self) -> str:
+        return f"LinearMotion(origin={self.origin.tolist()}, velocity={self.velocity.tolist()})"

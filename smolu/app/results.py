@@ -199,19 +199,31 @@ def _evolve(study: Study, folder: ResultsFolder, eq, grid, *, quiet: bool):
                  folder / "continuum.ckpt.h5")
     log.info("%s evolution: t_end = %g in %d steps of dt = %.4g, %d frames, checkpoint every %d steps", solver,
              study["numerics"]["t_end"], total, dt, tg["frames"], every)
-    rhs = eq.make_evolution_rate(pde.ScalarField(grid, data), "numba") if solver == "euler" else None
+    # static fields: the compiled rate; time-dependent ones (a dragged or switched trap) step through the model's
+    # evolve from the time of the step (the rate at each step's time, the stability bound re-checked)
+    static_euler = solver == "euler" and not eq.time_dependent
+    rhs = eq.make_evolution_rate(pde.ScalarField(grid, data), "numba") if static_euler else None
     bar = progress_bar(total, desc=f"{study.name}: {solver}", initial=step, quiet=quiet)
     with bar:
         while step < total:
             stop = min(total, (step // per + 1) * per, (step // every + 1) * every)
             n = stop - step
-            if solver == "euler":
+            if static_euler:
                 for _ in range(n):
                     data = data + dt * rhs(data, 0.0)
             else:
                 f = pde.ScalarField(grid, data)
-                if solver == "imex":
-                    f = eq.evolve_imex(f, t_range=n * dt, dt=dt)
+                if solver == "euler":
+                    try:
+                        f = eq.evolve(f, t_range=n * dt, dt=dt, t_start=step * dt)
+                    except ValueError as e:
+                        if step == 0 or "non-negative" not in str(e):
+                            raise
+                        raise StudyError(f"the euler evolution produced negative densities by step {step} ({e}): the "
+                                         "central scheme undershoots on a grid too coarse for it; refine "
+                                         "numerics.grid.shape or use numerics.scheme = \"upwind\"") from None
+                elif solver == "imex":
+                    f = eq.evolve_imex(f, t_range=n * dt, dt=dt, t_start=step * dt)
                 else:
                     f = eq.evolve_adaptive(f, t_range=n * dt, tolerance=study["numerics"]["tolerance"])
                 data = f.data.copy()

@@ -68,6 +68,12 @@ _COMMON: dict = {
                             gt=0, lt=_INF),
             "centre": _k("floats", "trap centre r_0 [length] (other models: the origin)", None, gt=-_INF, lt=_INF,
                          models=_PER_MODEL),
+            "velocity": _k("floats", "a dragged trap: the centre moves as r_0 + velocity t [length/time]", None,
+                           gt=-_INF, lt=_INF, models=_PER_MODEL),
+            "switch_period": _k("float", "an on/off trap (Rex-Loewen): on during the first on_fraction of each "
+                                "period, off for the rest [time]", None, gt=0, lt=_INF, models=_PER_MODEL),
+            "on_fraction": _k("float", "fraction of each switch period during which the trap is on (default 0.5)",
+                              None, gt=0, le=1, models=_PER_MODEL),
         },
         "gravity": {
             "weight": _k("float", "buoyant weight w, F = -w along the height (y in 2D, z in 3D) [force]", _REQUIRED,

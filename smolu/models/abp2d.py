@@ -335,19 +335,20 @@ class ABP2D(Model, name="abp2d"):
         uy = sy[:, :, None] * ey[None, None, :] + ay[:, :, None] + by
         return ux, uy, ut + bw
 
-    def stable_dt(self, grid, state=None) -> float:
+    def stable_dt(self, grid, state=None, t: float | None = None) -> float:
         """Largest explicit-Euler step that keeps the upwind scheme positive: ``dt sum_a (|u_a|/h_a + 2 D_a/h_a^2) <= 1``
-        (with a closure: at the pair velocities of the density ``state``, a field or its data)."""
+        (with a closure: at the pair velocities of the density ``state``, a field or its data; time-dependent
+        fields at ``t``)."""
         c = None if state is None else np.asarray(getattr(state, "data", state), float)
-        (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c), grid.discretization
+        (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c, t), grid.discretization
         rate = (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht
                 + 2 * self.D_t / hx**2 + 2 * self.D_t / hy**2 + 2 * self.D_r / ht**2)
         return 1.0 / rate
 
     def _recheck_bound(self, grid):
-        if self.closure is None:
+        if self.closure is None and not self.time_dependent:
             return None
-        return lambda c: self.stable_dt(grid, c)
+        return lambda c, t: self.stable_dt(grid, c, t)
 
     def matrix(self, grid, c=None, t: float | None = None) -> sp.csr_matrix:
         """The operator as a sparse matrix on the flattened cell values (C order), :func:`smolu.numerics.fv.flux_matrix`
@@ -481,11 +482,12 @@ class ABP2D(Model, name="abp2d"):
         return self.solve(state, t_range=t_range, dt=0.5 * self.stable_dt(state.grid), solver="euler",
                           backend="numpy", adaptive=True, tolerance=tolerance, tracker=tracker)
 
-    def advection_dt(self, grid, state=None) -> float:
+    def advection_dt(self, grid, state=None, t: float | None = None) -> float:
         """Explicit bound of the advective part alone, ``dt sum_a |u_a|/h_a <= 1`` (IMEX step limit; with a
-        closure at the pair velocities of the density ``state``, a field or its data)."""
+        closure at the pair velocities of the density ``state``, a field or its data; time-dependent fields at
+        ``t``)."""
         c = None if state is None else np.asarray(getattr(state, "data", state), float)
-        (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c), grid.discretization
+        (ux, uy, ut), (hx, hy, ht) = self._velocities(grid, c, t), grid.discretization
         return 1.0 / (np.abs(ux).max() / hx + np.abs(uy).max() / hy + np.abs(ut).max() / ht + 1e-300)
 
     def evolve_imex(self, state, t_range: float, dt: float, *, t_start: float = 0.0):
@@ -510,11 +512,11 @@ class ABP2D(Model, name="abp2d"):
             if not varying:
                 return l_adv @ c
             vel = self._velocities(grid, c.reshape(grid.shape) if self.closure is not None else None, t)
-            if self.closure is not None:
-                rate = sum(np.abs(v).max() / hh for v, hh in zip(vel, h))
-                if h_step[0] * rate > 1:
-                    raise ValueError(f"the pair velocities grew past the IMEX bound: dt = {h_step[0]:g} > "
-                                     f"{1 / rate:.4g}")
+            rate = sum(np.abs(v).max() / hh for v, hh in zip(vel, h))
+            if h_step[0] * rate > 1:
+                what = "pair velocities" if self.closure is not None else "velocities of the time-dependent fields"
+                raise ValueError(f"the {what} grew past the IMEX bound at t = {t:g}: dt = {h_step[0]:g} > "
+                                 f"{1 / rate:.4g}")
             return flux_matrix(grid.shape, h, per, vel, zeros, "upwind") @ c
 
         h_step = [dt]

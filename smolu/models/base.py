@@ -29,7 +29,6 @@ tracker=None, method="euler")``
 
 from __future__ import annotations
 
-import inspect
 import math
 
 import numpy as np
@@ -54,15 +53,6 @@ def get(name: str) -> type:
         return _REGISTRY[name]
     except (KeyError, TypeError):
         raise ValueError(f"unknown model {name!r}; valid models: {', '.join(names())}") from None
-
-
-def _accepts_time(method) -> bool:
-    """Whether a field's ``forces_torques`` takes the time (``(positions, orientations, t)``)."""
-    try:
-        params = list(inspect.signature(method).parameters.values())
-    except (TypeError, ValueError):  # pragma: no cover - builtins
-        return False
-    return len(params) >= 3 or any(p.kind == p.VAR_POSITIONAL for p in params)
 
 
 def _state_data(state):
@@ -139,7 +129,6 @@ class Model(pde.PDEBase):
         self.fields = fields
         self.scheme = scheme
         self.solver_info: dict = {}
-        self._fields_take_t = fields is not None and _accepts_time(fields.forces_torques)
 
     # ------------------------------------------------------------------ fields
     @property
@@ -162,8 +151,7 @@ class Model(pde.PDEBase):
         shape = np.broadcast_shapes(pos.shape, ori.shape)
         if self.fields is None:
             return np.zeros(shape), np.zeros(shape)
-        f, tq = (self.fields.forces_torques(pos, ori, 0.0 if t is None else t) if self._fields_take_t
-                 else self.fields.forces_torques(pos, ori))
+        f, tq = self.fields.forces_torques(pos, ori, 0.0 if t is None else t)
         return np.broadcast_to(f, shape), np.broadcast_to(tq, shape)
 
     def _check_stationary(self):
@@ -285,19 +273,27 @@ class Model(pde.PDEBase):
 
     # ------------------------------------------------------------------ solvers
     def validate_initial(self, state) -> None:
-        """Refuse non-finite data and negative densities beyond round-off (1e-10 of the maximum)."""
+        """Refuse non-finite data and negative densities beyond round-off and scheme undershoots.
+
+        Accepted: values above -1e-10 of the maximum (round-off), and negative parts that hold less than 1e-3 of
+        the total |mass|: the dispersive undershoots of the central scheme at cell Peclet numbers above 1 (3e-5
+        of the mass measured on a dragged trap at h = b/4), so that a state an evolution produced can be evolved
+        on (chained ``evolve`` calls). Anything larger is an error (docs/conventions.md, section 8)."""
         data = _state_data(state)
         if not np.all(np.isfinite(data)):
             raise ValueError("initial density must be finite")
         rho = self._density_data(data)
         if rho.min() < -1e-10 * max(np.abs(rho).max(), 1e-300):
-            raise ValueError(f"initial density must be non-negative; min is {rho.min():.3g}")
+            negative = -float(np.minimum(rho, 0.0).sum()) / max(float(np.abs(rho).sum()), 1e-300)
+            if negative > 1e-3:
+                raise ValueError(f"initial density must be non-negative; min is {rho.min():.3g}, the negative cells "
+                                 f"hold a fraction {negative:.3g} of the mass (accepted: below 1e-3)")
 
     def _density_data(self, data):
         return data
 
     def _recheck_bound(self, grid):
-        """``bound(data) -> dt`` re-checked while stepping (nonlinear models), or None."""
+        """``bound(data, t) -> dt`` re-checked while stepping (nonlinear or time-dependent models), or None."""
         return None
 
     def evolve(self, state, t_range: float, dt: float, *, t_start: float = 0.0, tracker=None,

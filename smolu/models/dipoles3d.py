@@ -314,7 +314,7 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         return 1.0 / (sum(np.abs(u).max() / h for u, h in zip(vel, grid.discretization)) + 1e-300)
 
     def _recheck_bound(self, grid):
-        return (lambda rho: self.stable_dt(grid, rho)) if self.nonlinear else None
+        return (lambda rho, t: self.stable_dt(grid, rho)) if self.nonlinear else None  # its fields are static
 
     def validate_initial(self, state) -> None:
         self._check_grid(state.grid)

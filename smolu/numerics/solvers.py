@@ -59,8 +59,8 @@ def euler(rate, data: np.ndarray, t_start: float, t_range: float, dt: float, *, 
     Args:
         rate: ``rate(c, t) -> dc/dt`` of the shape of ``data``.
         data: initial values (copied).
-        bound: optional ``bound(c) -> dt_max``: re-checked every ``check_every`` steps (ValueError when ``h``
-            exceeds it: the velocities of a nonlinear equation grew).
+        bound: optional ``bound(c, t) -> dt_max``: re-checked every ``check_every`` steps (ValueError when ``h``
+            exceeds it: the velocities of a nonlinear or time-dependent equation grew).
     """
     c = np.array(data, float, copy=True)
 
@@ -69,7 +69,7 @@ def euler(rate, data: np.ndarray, t_start: float, t_range: float, dt: float, *, 
         return c
 
     def check(c, t, h):
-        b = bound(c)
+        b = bound(c, t)
         if h > b:
             raise ValueError(f"the velocities grew past the explicit bound at t = {t:g}: dt = {h:g} > {b:.4g}")
 

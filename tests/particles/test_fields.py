@@ -247,6 +247,20 @@ def test_moving_trap_and_varying_stiffness():
     assert moving.time_dependent and varying.time_dependent
 
 
+def test_linear_motion_drags_the_trap_and_names_its_parameters():
+    motion = F.LinearMotion([1.0, -2.0, 0.0], [0.5, 0.25, 0.0])
+    trap = F.HarmonicTraps(3.0, motion)
+    r = np.array([[0.4, 0.1, -0.3]])
+    f, _ = trap.forces_torques(r, None, 2.0)
+    np.testing.assert_allclose(f, -3.0 * (r - np.array([2.0, -1.5, 0.0])), rtol=1e-15)
+    assert trap.time_dependent
+    # different motions must not share a repr (reprs are the stored parameters of runs)
+    other = F.HarmonicTraps(3.0, F.LinearMotion([1.0, -2.0, 0.0], [0.5, 0.0, 0.0]))
+    assert repr(trap) != repr(other) and "velocity=[0.5, 0.25, 0.0]" in repr(trap)
+    with pytest.raises(ValueError, match="velocity"):
+        F.LinearMotion([0.0, 0.0, 0.0], [1.0, 0.0])
+
+
 def test_potential_exact_force_and_time_detection():
     """A given force is used as is; U(r) vs U(r, t) from the signature (also for numba dispatchers)."""
     import numba

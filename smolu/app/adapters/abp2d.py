@@ -28,6 +28,8 @@ class ABP2DAdapter(Adapter, model="abp2d"):
     shape_length = 3
     keys = {"physics.omega": {}, "physics.torque": {}, "physics.force": {"length": 2, "doc": "(F_x, F_y)"},
             "physics.trap.centre": {"length": 2, "doc": "2 numbers"}, "physics.walls.torque": {},
+            "physics.trap.velocity": {"length": 2, "doc": "(u_x, u_y)"}, "physics.trap.switch_period": {},
+            "physics.trap.on_fraction": {},
             "numerics.grid.x": {}, "numerics.grid.y": {},
             "numerics.grid.periodic": {"length": 2, "default": [False, False]}}
     solvers = ("steady", "euler", "imex", "adaptive")
@@ -36,8 +38,36 @@ class ABP2DAdapter(Adapter, model="abp2d"):
     def rules(self, data, errors):
         super().rules(data, errors)
         grid = data["numerics"]["grid"]
-        if data["physics"].get("trap") is not None and grid.get("periodic") and any(grid["periodic"]):
+        trap = data["physics"].get("trap")
+        if trap is not None and grid.get("periodic") and any(grid["periodic"]):
             errors.append("a harmonic trap needs hard walls: numerics.grid.periodic must be [false, false]")
+        if trap is not None and trap.get("on_fraction") is not None and trap.get("switch_period") is None:
+            errors.append("physics.trap.on_fraction needs physics.trap.switch_period (the period of the on/off trap)")
+        if trap is not None and (trap.get("velocity") is not None or trap.get("switch_period") is not None):
+            if data["numerics"]["solver"] not in ("euler", "imex"):
+                errors.append("a time-dependent trap (physics.trap.velocity or switch_period) has no steady state: "
+                              f"numerics.solver must be \"euler\" or \"imex\", got {data['numerics']['solver']!r}")
+
+    def trap_field(self, study):
+        """The ``[physics.trap]`` of the study as a field: a static trap, dragged at ``velocity``
+        (:class:`particles.fields.LinearMotion`) and/or switched on and off (:func:`particles.fields.periodic_switch`)."""
+        from particles import fields as F
+
+        trap = study["physics"]["trap"]
+        if trap is None:
+            return None
+        centre = [*(trap["centre"] or (0.0, 0.0)), 0.0]
+        if trap["velocity"] is not None:
+            centre = F.LinearMotion(centre, [*trap["velocity"], 0.0])
+        field = F.HarmonicTraps(trap["stiffness"], centre)
+        if trap["switch_period"] is not None:
+            field = F.Switched(field, F.periodic_switch(trap["switch_period"], 0.5 if trap["on_fraction"] is None else trap["on_fraction"]))
+        return field
+
+    @staticmethod
+    def _time_dependent(study) -> bool:
+        trap = study["physics"]["trap"]
+        return trap is not None and (trap["velocity"] is not None or trap["switch_period"] is not None)
 
     # ------------------------------------------------------------------ the model
     def fields(self, study):
@@ -46,12 +76,11 @@ class ABP2DAdapter(Adapter, model="abp2d"):
         from particles import fields as F
 
         ph = study["physics"]
-        k, centre = self.trap(study)
         w = ph["walls"]
         return field_sum([
             F.ConstantForce([*ph["force"], 0.0]) if ph["force"] is not None and any(ph["force"]) else None,
             F.Gravity(ph["gravity"]["weight"], direction=(0.0, -1.0, 0.0)) if ph["gravity"] else None,
-            F.HarmonicTraps(k, [*(centre or (0.0, 0.0)), 0.0]) if k else None,
+            self.trap_field(study),
             F.ConstantTorque([0.0, 0.0, ph["torque"]]) if ph["torque"] else None,
             F.SoftWalls(w["stiffness"], w["low"], w["high"], axis=1, torque=w["torque"]) if w else None])
 
@@ -84,7 +113,8 @@ class ABP2DAdapter(Adapter, model="abp2d"):
         from particles import exact
 
         ph = study["physics"]
-        if not ph["trap"] or any(ph["force"] or []) or ph["torque"] or ph["omega"] or ph["gravity"] or ph["walls"]:
+        if (not ph["trap"] or any(ph["force"] or []) or ph["torque"] or ph["omega"] or ph["gravity"] or ph["walls"]
+                or self._time_dependent(study)):
             return None
         d_t, d_r, mu_t = self.diffusivities(study)
         return exact.trap_moments(2, d_t, d_r, ph["v0"], mu_t * ph["trap"]["stiffness"])
@@ -201,7 +231,6 @@ class ABP2DAdapter(Adapter, model="abp2d"):
         from particles import fields as F
 
         ph = study["physics"]
-        k, centre = self.trap(study)
         if ph["walls"] is not None:
             raise NotAvailableError(f"particle ensembles of model {self.name!r} with soft walls in y are not "
                                     "available yet (the compiled path has one wall along z)")
@@ -211,7 +240,7 @@ class ABP2DAdapter(Adapter, model="abp2d"):
         if any(study["numerics"]["grid"]["periodic"]):
             raise NotAvailableError(f"particle ensembles on periodic {self.name} grids are not available yet")
         # the self-rotation omega about the plane normal is not a torque: ensemble_setup passes it as omega=
-        return field_sum([F.HarmonicTraps(k, [*(centre or (0.0, 0.0)), 0.0]) if k else None,
+        return field_sum([self.trap_field(study),
                           F.ConstantForce([*ph["force"], 0.0]) if ph["force"] is not None and any(ph["force"]) else None,
                           F.ConstantTorque([0.0, 0.0, ph["torque"]]) if ph["torque"] else None]), (0.0, 0.0, 1.0)
 

@@ -129,6 +129,50 @@ def test_imex_evolution_resumes_to_the_same_bits(tmp_path, monkeypatch):
     np.testing.assert_array_equal(resumed, full)
 
 
+def _dragged(shape, scheme):
+    """The TRAP study with its trap dragged at u = 0.8 along x from a gaussian at the origin, to t = 2."""
+    text = (TRAP.replace("stiffness = 0.75", "stiffness = 0.75\ncentre = [0.0, 0.0]\nvelocity = [0.8, 0.0]")
+            .replace("t_end = 0.3", "t_end = 2.0").replace("x = [-5.0, 5.0]", "x = [-5.0, 7.0]")
+            .replace("shape = [12, 12, 8]", f"shape = {shape}").replace('scheme = "upwind"', f'scheme = "{scheme}"')
+            + '[numerics.initial]\nkind = "gaussian"\nwidth = 1.0\n')
+    return study(text)
+
+
+def test_dragged_trap_continuum_follows_the_exact_mean(tmp_path):
+    """A trap dragged at u: the trap force is linear and exerts no torque, so for any v0 the mean obeys
+    d<x>/dt = -kappa (<x> - u t) (kappa = mu_T k) and <x>(t) = u t - (u/kappa)(1 - exp(-kappa t)) from <x>(0) = 0.
+    The app's evolution evaluates the trap at each step's time: upwind converges to it at first order (errors
+    -6.7 %, -3.4 % measured), central at second order in h (-1.1e-3 at h = 0.5)."""
+    errors = {}
+    for shape, scheme in (("[24, 20, 8]", "upwind"), ("[48, 40, 8]", "upwind"), ("[24, 20, 8]", "central")):
+        st = _dragged(shape, scheme)
+        f = R.run_continuum(st, R.ResultsFolder(tmp_path / f"{scheme}{shape[1:3]}", st), quiet=True)["field"]
+        x = f.grid.axes_coords[0]
+        mean_x = float((f.data.sum(axis=(1, 2)) * x).sum() / f.data.sum())
+        kappa = 0.75 * st.geometry.mu_t
+        exact_x = 0.8 * 2.0 - 0.8 / kappa * (1 - np.exp(-kappa * 2.0))
+        errors[shape, scheme] = mean_x / exact_x - 1
+    coarse, fine = errors["[24, 20, 8]", "upwind"], errors["[48, 40, 8]", "upwind"]
+    assert 1.8 < coarse / fine < 2.2 and abs(fine) < 0.04  # first order towards the exact mean
+    assert abs(errors["[24, 20, 8]", "central"]) < 2e-3  # a static trap at the origin would give 0 (error -100 %)
+
+
+def test_switched_trap_evolution_resumes_to_the_same_bits(tmp_path, monkeypatch):
+    """The on/off trap (time-dependent rate) through checkpoints: a cut run resumed from its checkpoint
+    ends in the bits of an uninterrupted one (the time of each step comes from the step count)."""
+    st = study(TRAP.replace("stiffness = 0.75", "stiffness = 0.75\nswitch_period = 0.1\non_fraction = 0.5"))
+    assert S.build_equation(st).time_dependent
+    full = R.run_continuum(st, R.ResultsFolder(tmp_path / "full", st), quiet=True)["field"].data
+    static = R.run_continuum(study(), R.ResultsFolder(tmp_path / "static", study()), quiet=True)["field"].data
+    assert np.abs(full - static).max() > 1e-3 * static.max()  # the switching changes the density
+    with monkeypatch.context() as m:
+        _interrupt_after(m, R, "_write_continuum_checkpoint", 2)
+        with pytest.raises(KeyboardInterrupt):
+            R.run_continuum(st, R.ResultsFolder(tmp_path / "cut", st), quiet=True)
+    resumed = R.run_continuum(st, R.ResultsFolder(tmp_path / "cut", st), quiet=True)["field"].data
+    np.testing.assert_array_equal(resumed, full)
+
+
 def test_ensemble_in_chunks_equals_one_run_and_resumes_to_the_same_bits(tmp_path, monkeypatch):
     """The CLI runs the ensemble in checkpointed chunks (for progress and resume); the final state equals a
     single run_ideal_ensemble call, and an interrupted run resumed from its checkpoint equals both."""

@@ -188,7 +188,7 @@ def test_schema_text_lists_every_key():
         assert f"  {key} (" in section.split("\n[", 1)[0], (table, key)
 
 
-def test_chiral_rotation_reaches_the_particles_as_a_torque():
+def test_chiral_rotation_reaches_the_particles_as_a_self_rotation():
     """omega (rotation about the plane normal) must turn p in the ensemble: free chiral ABPs have
     <p(t)> = exp(-D_R t) (cos omega t, sin omega t) for p(0) = x (a self-rotation ws p would not turn p)."""
     from particles.brownian.integrators import make_ideal_integrator
@@ -259,3 +259,30 @@ def test_study_builds_its_geometry_once():
     st = parse()
     assert st.geometry is st.geometry is S.build_fluid(st)
     assert S.build_equation(st).geometry is st.geometry
+
+
+def test_time_dependent_traps_reach_both_sides_and_their_rules():
+    """[physics.trap] velocity / switch_period build one time-dependent field for the continuum and the
+    particles; a steady solver, on_fraction without a period and models without time evolution are refused."""
+    from particles import fields as F
+
+    ev = "[numerics]\nsolver = \"euler\"\nt_end = 1.0\n[ensemble]\nrealizations = 10\nsteps = 10\ndt = 0.01\n"
+    st = S.parse_study(BASE.replace("stiffness = 0.75", "stiffness = 0.75\nswitch_period = 2.0\non_fraction = 0.25")
+                       + ev, name="t")
+    eq = S.build_equation(st)
+    particle_field = S.ensemble_setup(st)["fields"]
+    assert eq.time_dependent and particle_field.time_dependent
+    (sw,) = F.components(particle_field)
+    assert isinstance(sw, F.Switched) and sw.schedule(0.4) == 1.0 and sw.schedule(0.6) == 0.0
+    dragged = S.parse_study(BASE.replace("stiffness = 0.75", "stiffness = 0.75\nvelocity = [0.5, -0.25]") + ev,
+                            name="t")
+    (trap,) = F.components(S.build_equation(dragged).fields)
+    np.testing.assert_allclose(trap.centres_at(2.0), [1.0, -0.5, 0.0])
+    with pytest.raises(S.StudyError, match="has no steady state"):
+        S.parse_study(BASE.replace("stiffness = 0.75", "stiffness = 0.75\nvelocity = [0.5, 0.0]"), name="t")
+    with pytest.raises(S.StudyError, match="on_fraction needs physics.trap.switch_period"):
+        S.parse_study(BASE.replace("stiffness = 0.75", "stiffness = 0.75\non_fraction = 0.5") + ev, name="t")
+    trap3d = "[study]\nmodel = \"trap3d\"\n[physics]\nkT = 1.0\n[physics.trap]\nstiffness = 1.0\nswitch_period = 1.0\n" \
+             "[numerics.grid]\nr_max = 6.0\nshape = [8, 4]\n"
+    with pytest.raises(S.StudyError, match="switch_period"):
+        S.parse_study(trap3d, name="t")

@@ -34,7 +34,7 @@ def test_euler_decay_and_bound_recheck():
     c = solvers.euler(rate, np.ones(3), 0.0, 1.0, 0.01)
     np.testing.assert_allclose(c, (1 - 0.01) ** 100, rtol=1e-13)
     with pytest.raises(ValueError, match="grew past the explicit bound"):
-        solvers.euler(lambda c, t: 50 * c, np.ones(2), 0.0, 1.0, 0.01, bound=lambda c: 1.0 / c.max(), check_every=10)
+        solvers.euler(lambda c, t: 50 * c, np.ones(2), 0.0, 1.0, 0.01, bound=lambda c, t: 1.0 / c.max(), check_every=10)
 
 
 def test_imex_euler_is_backward_euler_for_a_zero_explicit_part():
