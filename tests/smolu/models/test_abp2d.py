@@ -275,3 +275,33 @@ def test_steady_currents_in_a_trap(omega):
         assert abs(azimuthal) < 1e-12
     else:
         assert np.sign(azimuthal) == np.sign(omega) and abs(azimuthal) > 100 * radial
+
+
+def test_nonseparable_anisotropic_trap_moments_converge_to_the_exact_ones():
+    """An active particle in the non-separable potential U = (x^2 + 2 y^2 + x y)/2 (a user Potential, forces by
+    finite differences at the cell faces): the moment hierarchy closes at second order, A = <r p^T> =
+    (v0/2)(mu_T H + D_R)^(-1) and C = <r r^T> solves mu_T (H C + C H) = v0 (A + A^T) + 2 D_T I (H the Hessian).
+    The central scheme converges to it at second order (errors -6.3 % / -1.5 % / -0.6 % of <y^2> ... at
+    24 / 48 / 72 cells measured; theta resolution 24 cells)."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    v0, hess = 1.5, np.array([[1.0, 0.5], [0.5, 2.0]])
+    mu, d_t, d_r = FLUID.mu_t, FLUID.mu_t, FLUID.mu_r  # kT = 1
+    a = 0.5 * v0 * np.linalg.inv(mu * hess + d_r * np.eye(2))
+    want = solve_continuous_lyapunov(-mu * hess, -(v0 * (a + a.T) + 2 * d_t * np.eye(2)))
+    want = np.array([want[0, 0], want[1, 1], want[0, 1]])
+
+    def u(r):
+        x, y = r[..., 0], r[..., 1]
+        return 0.5 * (x**2 + 2.0 * y**2 + x * y)
+
+    eq = ABP2D(FLUID, kT=1.0, v0=v0, fields=F.Potential(u, stiffness=2.5), scheme="central")
+    errors = []
+    for n in (24, 48):
+        grid = eq.make_grid([(-7, 7), (-7, 7)], (n, n, 24))
+        c = eq.steady_state(grid)
+        w = c.data.sum(axis=2)
+        x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+        got = np.array([(w * x**2).sum(), (w * y**2).sum(), (w * x * y).sum()]) / w.sum()
+        errors.append(np.abs(got / want - 1).max())
+    assert errors[1] < 0.035 and errors[0] / errors[1] > 3.5  # second order towards the exact moments
