@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .base import Adapter, field_sum, tail_fit
+from .base import Adapter, exact_moments_line, field_sum, tail_fit
 from ..schema import NotAvailableError
 
 __all__ = ["ABP2DAdapter"]
@@ -140,12 +140,7 @@ class ABP2DAdapter(Adapter, model="abp2d"):
                          f"{mo['polar'][1]:.3g})")
         want = self.exact_trap_moments(study)
         if want is not None:
-            for k in ("r2", "x4", "r_dot_p"):
-                vals[f"exact_{k}"] = want[k]
-                vals[f"rel_error_{k}"] = mo[k] / want[k] - 1 if want[k] else mo[k]
-            lines.append(f"exact (closed moment hierarchy): <r^2> = {want['r2']:.5g} (rel. error "
-                         f"{vals['rel_error_r2']:+.2e}), <x^4> = {want['x4']:.5g} ({vals['rel_error_x4']:+.2e}), "
-                         f"<r.p> = {want['r_dot_p']:.5g} ({vals['rel_error_r_dot_p']:+.2e})")
+            lines.append(exact_moments_line(vals, mo, want, ("r2", "x4", "r_dot_p")))
         fy = (ph["force"][1] if ph["force"] else 0.0) - weight
         c_yt = field.data.sum(axis=0) * g.discretization[0]  # (ny, ntheta)
         y, th = g.axes_coords[1], g.axes_coords[2]

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..schema import NotAvailableError
 
-__all__ = ["Adapter", "get", "names", "adapters", "for_study", "tail_fit", "field_sum"]
+__all__ = ["Adapter", "get", "names", "adapters", "for_study", "tail_fit", "field_sum", "exact_moments_line"]
 
 _REGISTRY: dict[str, "Adapter"] = {}
 
@@ -211,6 +211,21 @@ def field_sum(parts):
     for p in parts[1:]:
         out = out + p
     return out
+
+
+_MOMENT_LABELS = {"r2": "<r^2>", "x4": "<x^4>", "r4": "<r^4>", "r_dot_p": "<r.p>"}
+
+
+def exact_moments_line(vals: dict, mo: dict, want: dict, keys) -> str:
+    """Record ``exact_<k>`` and ``rel_error_<k>`` of the moments ``keys`` in ``vals`` and return the summary line
+    comparing the continuum moments ``mo`` with the exact ones ``want`` (:func:`particles.exact.trap_moments`)."""
+    parts = []
+    for n, k in enumerate(keys):
+        vals[f"exact_{k}"] = want[k]
+        vals[f"rel_error_{k}"] = mo[k] / want[k] - 1 if want[k] else mo[k]
+        parts.append(f"{_MOMENT_LABELS[k]} = {want[k]:.5g} ({'rel. error ' if n == 0 else ''}"
+                     f"{vals[f'rel_error_{k}']:+.2e})")
+    return "exact (closed moment hierarchy): " + ", ".join(parts)
 
 
 def tail_fit(z, rho, z0, lam, window=(3.0, 7.0)):

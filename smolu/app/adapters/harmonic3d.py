@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Adapter, field_sum
+from .base import Adapter, exact_moments_line, field_sum
 from ..schema import key
 
 __all__ = ["Harmonic3DAdapter"]
@@ -62,12 +62,7 @@ class Harmonic3DAdapter(Adapter, model="harmonic3d"):
                      f"<r.p> = {mo['r_dot_p']:.5g}, <p> = ({', '.join(f'{v:.3g}' for v in mo['polar'])})")
         want = self.exact_trap_moments(study)
         if want is not None:
-            for k in ("r2", "r4", "r_dot_p"):
-                vals[f"exact_{k}"] = want[k]
-                vals[f"rel_error_{k}"] = mo[k] / want[k] - 1 if want[k] else mo[k]
-            lines.append(f"exact (closed moment hierarchy): <r^2> = {want['r2']:.5g} (rel. error "
-                         f"{vals['rel_error_r2']:+.2e}), <r^4> = {want['r4']:.5g} ({vals['rel_error_r4']:+.2e}), "
-                         f"<r.p> = {want['r_dot_p']:.5g} ({vals['rel_error_r_dot_p']:+.2e})")
+            lines.append(exact_moments_line(vals, mo, want, ("r2", "r4", "r_dot_p")))
 
     def plot_continuum(self, study, times, fields, when):
         from .. import plots as P
