@@ -173,6 +173,23 @@ def test_switched_trap_evolution_resumes_to_the_same_bits(tmp_path, monkeypatch)
     np.testing.assert_array_equal(resumed, full)
 
 
+def test_switched_trap_study_particles_agree_with_the_continuum(tmp_path):
+    """The shipped on/off-trap study (Rex-Loewen protocol): the continuum, stepped with the trap of each step's time,
+    against 2e4 particles through the same time-dependent field, cell by cell at t_end (about 15 s; measured
+    chi2/dof 1.00 over 360 (x, y) cells and 1.00 over 452 (x, theta) cells; a static trap gives <r^2> = 4.6)."""
+    import json
+
+    from smolu.app.cli import main
+
+    assert main(["compare", str(STUDIES / "abp2d_switched_trap.toml"), "--out", str(tmp_path), "-q"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for cmp in summary["compare"]["values"].values():
+        assert cmp["chi2_per_dof"] < 1 + 5 * (2 / cmp["cells"]) ** 0.5
+    ens, cont = summary["ensemble"]["values"], summary["continuum"]["values"]
+    r2, se = ens["r2"]
+    assert abs(cont["r2"] - r2) < 5 * se and cont["r2"] > 3 * 4.6667  # the off phases spread the cloud
+
+
 def test_ensemble_in_chunks_equals_one_run_and_resumes_to_the_same_bits(tmp_path, monkeypatch):
     """The CLI runs the ensemble in checkpointed chunks (for progress and resume); the final state equals a
     single run_ideal_ensemble call, and an interrupted run resumed from its checkpoint equals both."""
