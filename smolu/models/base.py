@@ -379,16 +379,7 @@ class SparseModel(Model):
         return self._compiled_rate(grid)
 
     def _compiled_rate(self, grid):
-        m = self._matrix(grid, 0.0)
-        indptr, indices, values = m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.copy()
-        matvec = solvers.csr_matvec
-
-        def rhs(data, t=0.0):
-            out = np.empty_like(data)
-            matvec(indptr, indices, values, data.ravel(), out.ravel())
-            return out
-
-        return rhs
+        return solvers.csr_rate(self._matrix(grid, 0.0))
 
     def face_velocities(self, grid, t: float = 0.0):  # pragma: no cover - provided by subclasses
         raise NotImplementedError

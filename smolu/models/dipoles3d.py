@@ -287,17 +287,7 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         if self.nonlinear:
             raise ValueError("ConfinedDipoles3D with a hydrodynamic closure has no compiled rate (its pair velocity "
                              "comes from FFT convolutions): use evolve()")
-        m = self.matrix(grid).tocsr()
-        m.sort_indices()
-        indptr, indices, values = m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.copy()
-        matvec = solvers.csr_matvec
-
-        def rhs(data, t=0.0):
-            out = np.empty_like(data)
-            matvec(indptr, indices, values, data.ravel(), out.ravel())
-            return out
-
-        return rhs
+        return solvers.csr_rate(self.matrix(grid))
 
     def stable_dt(self, grid, state=None) -> float:
         """Largest explicit-Euler step of the positivity bound ``dt sum_a (max|u_a|/h_a + 2 D_T/h_a^2) <= 1``

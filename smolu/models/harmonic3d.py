@@ -633,26 +633,13 @@ class ABPHarmonic3D(Model, name="harmonic3d"):
         self._check_state(state)
         return super().make_evolution_rate(state, backend)
 
-    def _csr_rate(self, m):
-        m = m.tocsr()
-        m.sort_indices()
-        indptr, indices, values = m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.copy()
-        matvec = solvers.csr_matvec
-
-        def rhs(data, t=0.0):
-            out = np.empty_like(data)
-            matvec(indptr, indices, values, data.ravel(), out.ravel())
-            return out
-
-        return rhs
-
     def _advection_matrix(self, grid, t=0.0):
         faces = [self.face_matrices(grid, a, scheme="upwind", diffusion=False, t=t) for a in range(3)]
         return self._assemble(grid, faces, np.zeros_like(self.angular))
 
     def _compiled_rate(self, grid, part: str = "full"):
         if not self.separable(grid):  # the assembled operator: the fused kernel's layout is separable
-            return self._csr_rate(self.matrix(grid) if part == "full" else self._advection_matrix(grid))
+            return solvers.csr_rate(self.matrix(grid) if part == "full" else self._advection_matrix(grid))
         b0, b1, x0, x1, x2, y0, y1, y2, z0, z1, z2 = self._kernel_args(grid, part)
         big = self.n_modes * int(np.prod(grid.shape)) >= _PARALLEL_MIN_SIZE
         kernel = _rhs_parallel if big else _rhs_serial  # chosen here: a global dispatch does not compile

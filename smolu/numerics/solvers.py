@@ -22,7 +22,7 @@ import scipy.sparse.linalg as spla
 
 from particles._jit import jit
 
-__all__ = ["AndersonMixer", "csr_matvec", "direct_steady_state", "euler", "fixed_point", "gmres", "imex_euler",
+__all__ = ["AndersonMixer", "csr_matvec", "csr_rate", "direct_steady_state", "euler", "fixed_point", "gmres", "imex_euler",
            "pinned_null_vector", "step_count", "step_to"]
 
 
@@ -229,6 +229,22 @@ def relative_residual(matrix: sp.spmatrix, c: np.ndarray) -> float:
     """``max|M c| / (max|M| max|c|)``: the residual of a stationary state relative to the operator's scale."""
     scale = abs(matrix).max() * np.abs(c).max()
     return float(np.abs(matrix @ np.ravel(c)).max() / scale) if scale > 0 else 0.0
+
+
+def csr_rate(matrix):
+    """``rate(data, t=0.0) -> M data`` (shape of data) with the compiled :func:`csr_matvec`: the numba-compilable
+    right-hand side of the models whose operator is a fixed sparse matrix (py-pde's numba backend)."""
+    m = matrix.tocsr()
+    m.sort_indices()
+    indptr, indices, values = m.indptr.astype(np.int64), m.indices.astype(np.int64), m.data.copy()
+    matvec = csr_matvec
+
+    def rate(data, t=0.0):
+        out = np.empty_like(data)
+        matvec(indptr, indices, values, data.ravel(), out.ravel())
+        return out
+
+    return rate
 
 
 @jit
