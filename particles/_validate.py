@@ -17,6 +17,16 @@ def positive_scalar(value, name: str) -> float:
     return v
 
 
+def nonnegative_scalar(value, name: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}") from None
+    if not np.isfinite(v) or v < 0:
+        raise ValueError(f"{name} must be a finite number >= 0 (0 <= {name} < inf), got {value!r}")
+    return v
+
+
 def array(value, name: str, shape: tuple, dtype=float) -> np.ndarray:
     """Convert to a finite float array of the given shape (``None`` entries match any length)."""
     try:

@@ -24,6 +24,8 @@ from scipy.linalg import eigh_tridiagonal
 from scipy.optimize import brentq
 from scipy.special import mathieu_a
 
+from . import _validate as _v
+
 __all__ = [
     "msd_free",
     "trap_moments",
@@ -48,18 +50,8 @@ def _dimension(d) -> int:
     return int(d)
 
 
-def _nonnegative(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a non-negative finite number, got {value!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise ValueError(f"{name} must be a non-negative finite number (0 <= {name} < inf), got {value!r}")
-    return v
-
-
 def _positive(value, name: str) -> float:
-    v = _nonnegative(value, name)
+    v = _v.nonnegative_scalar(value, name)
     if v == 0:
         raise ValueError(f"{name} must be positive (0 < {name} < inf), got {value!r}")
     return v
@@ -102,7 +94,7 @@ def msd_free(t, d, D_t, D_r, v0):
         ValueError: ``d`` not 2 or 3, a negative (or non-finite) parameter, or a negative ``t``.
     """
     d = _dimension(d)
-    D_t, D_r, v0 = _nonnegative(D_t, "D_t"), _nonnegative(D_r, "D_r"), _nonnegative(v0, "v0")
+    D_t, D_r, v0 = (_v.nonnegative_scalar(x, n) for x, n in ((D_t, "D_t"), (D_r, "D_r"), (v0, "v0")))
     try:
         ta = np.asarray(t, dtype=float)
     except (TypeError, ValueError):
@@ -161,7 +153,7 @@ def trap_moments(d, D_t, D_r, v0, kappa) -> dict:
         ValueError: ``d`` not 2 or 3, a negative parameter, or ``kappa <= 0``.
     """
     d = _dimension(d)
-    D_t, D_r, v0 = _nonnegative(D_t, "D_t"), _nonnegative(D_r, "D_r"), _nonnegative(v0, "v0")
+    D_t, D_r, v0 = (_v.nonnegative_scalar(x, n) for x, n in ((D_t, "D_t"), (D_r, "D_r"), (v0, "v0")))
     kappa = _positive(kappa, "kappa")
     gamma = kappa + (d - 1) * D_r
     s1 = v0 / gamma
@@ -304,7 +296,7 @@ def sedimentation_decay_passive(D_t, v_s) -> float:
     Raises:
         ValueError: negative ``D_t`` or non-positive ``v_s``.
     """
-    return _nonnegative(D_t, "D_t") / _positive(v_s, "v_s")
+    return _v.nonnegative_scalar(D_t, "D_t") / _positive(v_s, "v_s")
 
 
 def sedimentation_decay(d, D_t, D_r, v0, v_s, *, method: str | None = None) -> SedimentationTail:
@@ -346,7 +338,7 @@ def sedimentation_decay(d, D_t, D_r, v0, v_s, *, method: str | None = None) -> S
             (``D_t = 0`` and ``v0 <= v_s``: every particle ends on the wall).
     """
     d = _dimension(d)
-    D_t, D_r, v0 = _nonnegative(D_t, "D_t"), _nonnegative(D_r, "D_r"), _nonnegative(v0, "v0")
+    D_t, D_r, v0 = (_v.nonnegative_scalar(x, n) for x, n in ((D_t, "D_t"), (D_r, "D_r"), (v0, "v0")))
     v_s = _positive(v_s, "v_s")
     if D_t == 0 and v0 <= v_s:
         raise ValueError(f"no sedimentation tail for D_t = 0 and v0 <= v_s (v0={v0!r}, v_s={v_s!r}): "

@@ -83,16 +83,6 @@ def _to(a: np.ndarray, shape: tuple) -> np.ndarray:
     return a if a.shape == shape else np.broadcast_to(a, shape).copy()
 
 
-def _nonneg_scalar(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}") from None
-    if not np.isfinite(v) or v < 0:
-        raise ValueError(f"{name} must be a finite number >= 0 (0 <= {name} < inf), got {value!r}")
-    return v
-
-
 def _name(fn) -> str:
     """A stable name for a callable (no memory address: reprs enter the parameters of runs)."""
     f = getattr(fn, "py_func", fn)
@@ -689,7 +679,7 @@ class Potential(Field):
         if force is not None and not callable(force):
             raise ValueError(f"force must be None or a callable force(r) or force(r, t), got {type(force).__name__}")
         self.U, self.force = U, force
-        self.stiffness = _nonneg_scalar(stiffness, "stiffness")
+        self.stiffness = _v.nonnegative_scalar(stiffness, "stiffness")
         self.step = _v.positive_scalar(step, "step")
         if time_dependent is not None and not isinstance(time_dependent, (bool, np.bool_)):
             raise ValueError(f"time_dependent must be None, True or False, got {time_dependent!r}")
@@ -792,7 +782,7 @@ class PeriodicSwitch:
 
     def __init__(self, period: float, on_fraction: float, phase: float = 0.0):
         self.period = _v.positive_scalar(period, "period")
-        f = _nonneg_scalar(on_fraction, "on_fraction")
+        f = _v.nonnegative_scalar(on_fraction, "on_fraction")
         if f > 1:
             raise ValueError(f"on_fraction must lie in [0, 1], got {on_fraction!r}")
         self.on_fraction = f
