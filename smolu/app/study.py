@@ -65,6 +65,11 @@ _COMMON: dict = {
         "viscosity_ratio": _k("float", "viscosity ratio eta_2/eta_1 of the fluid below a fluid-fluid interface (0: "
                                      "free surface, inf: wall); only for the geometries that take it (interface)",
                               None, ge=0),
+        "height": _k("float", "height h of a monolayer above a plane boundary (centres in the plane z = h, "
+                              "h >= physics.radius): the in-plane geometry of particles (boundary).monolayer(h), with "
+                              "the one-body mobilities mu_par(h), mu_rr_zz(h) and the image pair kernels; required by "
+                              "an in-plane model with physics.geometry a plane boundary", None, gt=0, lt=_INF,
+                    models=_PER_MODEL),
         "v0": _k("float", "self-propulsion speed, V^A = v0 p [length/time]", 0.0, ge=0, lt=_INF),
         "omega": _k("float", "self-rotation rate about the plane normal [1/time]", 0.0, gt=-_INF, lt=_INF,
                     models=_PER_MODEL),
@@ -284,7 +289,10 @@ class Study:
             ph = self.data["physics"]
             cls = _geometry_class(ph.get("geometry") or "unbounded")
             kw = {"viscosity_ratio": ph["viscosity_ratio"]} if _takes_viscosity_ratio(cls) else {}
-            self._geometry = cls(radius=ph["radius"], viscosity=ph["viscosity"], **kw)
+            geo = cls(radius=ph["radius"], viscosity=ph["viscosity"], **kw)
+            if ph.get("height") is not None:  # a monolayer at z = h above the plane boundary
+                geo = geo.monolayer(ph["height"])
+            self._geometry = geo
         return self._geometry
 
     def __getitem__(self, key: str):
@@ -448,6 +456,22 @@ def _geometry_rules(d: dict, ad, errors: list) -> None:
     elif ratio is not None:
         errors.append(f"physics.viscosity_ratio is used only by physics.geometry = {' or '.join(map(repr, takers))}, "
                       f"not by {name!r}: remove it")
+    height = ph.get("height")
+    plane = hasattr(cls, "monolayer")
+    inplane = getattr(ad.model_class, "inplane_geometry", False)
+    if height is not None:
+        if not plane:
+            errors.append(f"physics.height (a monolayer above a plane boundary) needs physics.geometry = one of "
+                          f"{', '.join(n for n in valid if hasattr(geometry.get(n), 'monolayer'))}, got {name!r}")
+            return
+        if height < ph["radius"]:
+            errors.append(f"physics.height = {height!r} puts the centres below the sphere radius: allowed "
+                          f"physics.height >= physics.radius = {ph['radius']!r} (the sphere must not cross z = 0)")
+        return
+    if plane and inplane:
+        errors.append(f"missing key physics.height: model {ad.name!r} moves in a plane, so physics.geometry = "
+                      f"{name!r} needs the height h >= physics.radius of that plane above the boundary")
+        return
     if not cls.uniform and not getattr(ad.model_class, "nonuniform_geometry", False):
         users = [a.name for a in _adapters.adapters() if getattr(a.model_class, "nonuniform_geometry", False)]
         errors.append(f"physics.geometry = {name!r} (position-dependent mobilities) is not available for model "

@@ -10,6 +10,10 @@ from particles.fields import HarmonicTraps
 from smolu.models.abp2d import make_grid
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
+WALL = particles.Wall(radius=1.0, viscosity=1 / (8 * np.pi)).monolayer(1.5)
+# the unbounded fluid and two monolayers above plane boundaries (issue 12): the same closure tests apply unchanged
+GEOMETRIES = {"unbounded": FLUID, "wall_h1.5": WALL,
+              "free_surface_h2": particles.FreeSurface(radius=1.0, viscosity=1 / (8 * np.pi)).monolayer(2.0)}
 
 
 def _independent(m, n, sigma, seed=1):
@@ -20,8 +24,11 @@ def _independent(m, n, sigma, seed=1):
     return pos, np.stack([np.cos(th), np.sin(th), 0 * th], -1)
 
 
-def test_pair_velocities_are_the_hydrodynamic_part_of_one_step():
-    """kT = 0: U_i equals (displacement of one deterministic monolayer step)/dt minus the self term."""
+@pytest.mark.parametrize("name", GEOMETRIES)
+def test_pair_velocities_are_the_hydrodynamic_part_of_one_step(name):
+    """kT = 0: U_i equals (displacement of one deterministic monolayer step)/dt minus the self term
+    (mu_T = mu_par(h) above a boundary)."""
+    FLUID = GEOMETRIES[name]
     pos, ori = _independent(3, 4, 2.0)
     k, dt = 0.5, 1e-4
     init, step = make_monolayer_integrator(FLUID, kT=0.0, dt=dt, fields=HarmonicTraps(k))
@@ -33,9 +40,11 @@ def test_pair_velocities_are_the_hydrodynamic_part_of_one_step():
     assert np.allclose(u[..., 2], np.angle(np.exp(1j * (th1 - th0))) / dt, rtol=1e-9, atol=1e-12)
 
 
-def test_independent_particles_select_the_mean_field_closure():
+@pytest.mark.parametrize("name", ["unbounded", "wall_h1.5"])
+def test_independent_particles_select_the_mean_field_closure(name):
     """Particles drawn independently from c1: c2 = (1 - 1/N) c1 c1 exactly, so the mean-field (and the measured,
     tabulated g ~ 1) closure reproduce the measured two-body velocity within statistics; excluded volume does not."""
+    FLUID = GEOMETRIES[name]
     m, n, k = 8000, 5, 0.5
     pos, ori = _independent(m, n, 2.0)
     grid = make_grid((-7, 7), (-7, 7), (24, 24, 4))
@@ -49,6 +58,30 @@ def test_independent_particles_select_the_mean_field_closure():
     assert rep.chi2_per_dof["excluded_volume"] > 10
     rc, g = rep.g
     assert np.nanmax(np.abs(g[rc < 6] - 1)) < 0.1
+
+
+def test_the_wall_two_body_velocity_is_not_the_unbounded_one():
+    """The closure test sees the boundary: the two-body velocity measured above a wall (h = 1.5 b; pair
+    mobilities screened by the images) is predicted within statistics by the mean field built on the wall's
+    kernels and rejected (chi2/dof more than 20 of its standard deviations above 1; measured 3.88 over 3 x 247 cells,
+    sd 0.052; the wall closure 1.06) by the same closure built on the unbounded fluid's."""
+    from closures.registry import get
+    from closures.testing import measured_density, predict
+
+    m, n, k = 40000, 5, 0.5
+    pos, ori = _independent(m, n, 2.0)
+    grid = make_grid((-7, 7), (-7, 7), (24, 24, 4))
+    x, y = np.meshgrid(*grid.axes_coords[:2], indexing="ij")
+    cells = np.stack([-k * x, -k * y])
+    rep = evaluate_closures(WALL, grid, pos, ori, kT=1.0, forces=-k * pos[..., :2], force_cells=cells,
+                            min_counts=100, closures=("mean_field",))
+    tol = 1 + 4 * np.sqrt(2 / (3 * rep.cells))
+    assert rep.chi2_per_dof["mean_field"] < tol
+    bulk = predict(get("mean_field", n_particles=n), FLUID, grid, measured_density(grid, pos, ori), kT=1.0,
+                   force_cells=cells)
+    use = (rep.counts >= 100) & np.all(np.isfinite(rep.standard_error), axis=0)
+    z = (bulk - rep.measured) / rep.standard_error
+    assert np.mean(z[:, use] ** 2) > 1 + 20 * np.sqrt(2 / (3 * rep.cells)), rep.cells
 
 
 def test_measure_standard_errors():

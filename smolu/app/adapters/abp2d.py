@@ -26,7 +26,7 @@ class ABP2DAdapter(Adapter, model="abp2d"):
     grid_keys = ("x", "y")
     shape_doc = "(nx, ny, ntheta)"
     shape_length = 3
-    keys = {"physics.omega": {}, "physics.torque": {}, "physics.force": {"length": 2, "doc": "(F_x, F_y)"},
+    keys = {"physics.omega": {}, "physics.torque": {}, "physics.height": {}, "physics.force": {"length": 2, "doc": "(F_x, F_y)"},
             "physics.trap.centre": {"length": 2, "doc": "2 numbers"}, "physics.walls.torque": {},
             "physics.trap.velocity": {"length": 2, "doc": "(u_x, u_y)"}, "physics.trap.switch_period": {},
             "physics.trap.on_fraction": {},

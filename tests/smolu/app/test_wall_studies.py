@@ -166,3 +166,54 @@ def test_the_cli_compares_a_wall_study(tmp_path):
     assert main(["compare", str(STUDIES / "height3d_wall_passive.toml"), "--quick", "--out", str(tmp_path), "-q"]) == 0
     txt = (tmp_path / "summary.txt").read_text()
     assert "rho(z) marginal: chi2/dof" in txt and "near the wall (z < 3" in txt
+
+
+# ---------------------------------------------------------------------------------------------- (a) trapped monolayer
+def test_a_monolayer_study_above_a_plane_needs_its_height():
+    """physics.height turns a plane boundary into the monolayer geometry of an in-plane model; it is required
+    there, must be >= the radius, needs a plane boundary, and belongs to in-plane models only."""
+    import particles
+
+    text = (STUDIES / "abp2d_wall_trap_near.toml").read_text()
+    st = S.parse_study(text)
+    geo = st.geometry
+    assert type(geo).__name__ == "PlaneMonolayer" and geo.height == 1.5
+    wall = particles.Wall(1.0, 1 / (8 * math.pi))
+    mob = wall.mobility_matrix(np.array([[0.0, 0.0, 1.5]]))
+    assert geo.mu_t == pytest.approx(mob[0, 0], rel=1e-14) and geo.mu_r == pytest.approx(mob[5, 5], rel=1e-14)
+    with pytest.raises(S.StudyError, match=r"missing key physics.height: model 'abp2d' moves in a plane"):
+        S.parse_study(text.replace("height = 1.5\n", ""))
+    with pytest.raises(S.StudyError, match=r"physics.height = 0.9 puts the centres below the sphere radius: allowed "
+                                           r"physics.height >= physics.radius = 1.0"):
+        S.parse_study(text, overrides={"physics.height": 0.9})
+    with pytest.raises(S.StudyError, match=r"physics.height \(a monolayer above a plane boundary\) needs "
+                                           r"physics.geometry = one of free_surface, interface, wall, got 'unbounded'"):
+        S.parse_study(text, overrides={"physics.geometry": "unbounded"})
+    fs = S.parse_study(text, overrides={"physics.geometry": "free_surface"}).geometry
+    assert fs.mu_t > particles.Unbounded(1.0, 1 / (8 * math.pi)).mu_t > geo.mu_t  # the images' signs
+    height3d = (STUDIES / "height3d_wall_passive.toml").read_text()
+    with pytest.raises(S.StudyError, match=r"physics.height"):
+        S.parse_study(height3d, overrides={"physics.height": 2.0})
+
+
+WALL_TRAP_SMALL = {"ensemble.realizations": 6000, "ensemble.steps": 1600, "ensemble.dt": 5e-3,
+                   "ensemble.sample_every": 400, "numerics.grid.shape": [32, 32, 16], "closure.name": "ideal"}
+
+
+def test_a_trapped_monolayer_above_the_wall_moves_with_the_wall_mobilities(tmp_path):
+    """(a) without pair hydrodynamics: the ideal ensemble at h = 1.5 b (8 trap relaxation times) reproduces the
+    exact closed moments with D_T = kT mu_par(h), D_R = kT mu_rr(h) (35 % and 4 % below bulk) and the continuum
+    on the same cells; the exact moments with the bulk mobilities are rejected by far (control). Measured:
+    <r^2> = 6.479 +- 0.071 against 6.451 exact at h, 4.667 with the bulk mobilities (z = -25)."""
+    from particles import exact
+
+    st, vals, summary, series = run(tmp_path, "abp2d_wall_trap_near.toml", WALL_TRAP_SMALL)
+    geo = st.geometry
+    r2, se = summary["ensemble"]["values"]["r2"]
+    want = exact.trap_moments(2, geo.mu_t, geo.mu_r, 2.0, geo.mu_t * 0.75)
+    assert abs(r2 - 2 * want["x2"]) < 4 * se, (r2, se, 2 * want["x2"])
+    bulk = exact.trap_moments(2, 4 / 3, 1.0, 2.0, 4 / 3 * 0.75)
+    assert abs(r2 - 2 * bulk["x2"]) > 15 * se, (r2, se, 2 * bulk["x2"])
+    c = summary["compare"]["values"]
+    for marg in ("xy", "xtheta"):
+        assert chi2_ok(c[marg]["chi2_per_dof"], c[marg]["cells"]), c[marg]
