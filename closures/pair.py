@@ -35,7 +35,7 @@ import numpy as np
 from numba import prange
 
 from particles._jit import jit
-from particles.modes import SlipModes
+from particles.modes import MODE_RANK, SlipModes
 
 from .convolution import Convolution, min_image_transform
 from .periodic_slip import _MODE, SLIP_KEYS, _check_slip, monolayer_slip_harmonics_fourier, slip_fourier_3d
@@ -401,11 +401,20 @@ def _gradient(rho, spacing):
 
 class FixedOrientationPair:
     """Two-body velocity ``U(x, y, z)`` (3, ...) of spheres with one fixed orientation ``p`` (bottom-heavy
-    limit) on a 3D (x, y, z) grid, free space or a periodic box (mobility only, Fourier RPY).
+    limit) on a 3D (x, y, z) grid, free space or a periodic box (mobility only, Fourier RPY), or the half
+    space above a plane boundary (:class:`particles.FreeSurface`, :class:`particles.Wall`,
+    :class:`particles.FluidInterface`: free-space grid with its lower edge at z >= b).
 
     Sources: ``f`` (3), ``grad rho`` (3; Boltzmann steric only: without pair forces the Brownian term
     ``kT [g div mu] * rho`` vanishes, RPY being divergence-free in 3D) and rho (slip of the neighbours,
     ``pi^(T)(r) . V(p)``). An orientation-resolved g is evaluated at ``cos = p . (R_2 - R_1)/r``.
+
+    Above a plane boundary the kernel is the unbounded one plus the image part
+    (:mod:`particles.greens.plane_images`: mobility and every slip mode), the latter as the polynomial-in-height
+    convolution of :mod:`closures.images`; the images enter with g = 1, so only the mean field is accepted there
+    (``g(|R_1 - R_2|) K_im`` is not a convolution). The image part has no overlap singularity
+    (``|R_1 - M R_2| >= 2b``) and is not cut; its Brownian part is ``-kT K_im^TT . grad rho`` (the pair
+    divergence of the image mobility vanishes, docs/conventions.md section 11).
     """
 
     def __init__(self, fluid, *, kT: float, grid, orientation=(0.0, 0.0, 1.0), closure="mean_field", slip=None,
@@ -413,6 +422,14 @@ class FixedOrientationPair:
         if getattr(fluid, "inplane_only", False):
             raise ValueError(f"{type(fluid).__name__} is a monolayer geometry (pair kernels of in-plane offsets only): "
                              "FixedOrientationPair needs a 3D geometry (use MonolayerPair)")
+        self.boundary = fluid if hasattr(fluid, "monolayer") else None  # a plane boundary: images
+        if self.boundary is not None:
+            from particles.greens import unbounded as _unbounded
+
+            if greens is not None:
+                raise ValueError("greens= cannot be combined with a plane boundary (its kernels are the unbounded "
+                                 "ones plus the images)")
+            greens = _unbounded
         self.greens = fluid.greens if greens is None else greens
         self.closure = get(closure)
         if not (np.isfinite(kT) and kT > 0):
@@ -437,15 +454,59 @@ class FixedOrientationPair:
         if self.periodic and ((self.slip and not mean_field) or self.closure.orientational):
             raise ValueError("periodic boxes support the mean field (mobility, Brownian and slip terms: Fourier "
                              "kernels) and, without slip, any isotropic g (plus (g - 1) K)")
+        self.images = None
+        if self.boundary is not None:
+            self._check_half_space(grid, mean_field)
         if not self.closure.hydrodynamic:
             self.conv = None
             return
+        if self.boundary is not None:
+            from .images import ImageConvolution
+
+            from particles.greens.plane_images import boundary_parts
+
+            self._weights = boundary_parts(self.boundary)
+            self.images = ImageConvolution(self._image_kernel, self.shape, self.spacing, grid.axes_bounds[2][0],
+                                           sample=lambda fn, r: _supersampled(fn, r, self.spacing, int(supersample)))
         if self.periodic:
             correction = _periodic_correction(self, int(supersample), n_f=3)
             self.conv = Convolution(lambda k: self._fourier(k) + correction, self.shape, self.spacing, periodic=True)
         else:
             self.conv = Convolution(lambda r: _supersampled(self._kernel, r, self.spacing, int(supersample)),
                                     self.shape, self.spacing)
+
+    def _check_half_space(self, grid, mean_field: bool):
+        """A plane boundary needs a free-space grid above z = b and the mean field (class docstring)."""
+        if any(grid.periodic):
+            raise ValueError(f"{type(self.boundary).__name__}: the half space above a plane boundary needs a "
+                             "free-space grid (periodic=False on every axis)")
+        z0 = float(grid.axes_bounds[2][0])
+        if not z0 >= self.b * (1 - 1e-12):
+            raise ValueError(f"{type(self.boundary).__name__}: the grid's lower edge z = {z0:g} must be >= b = "
+                             f"{self.b:g} (sphere centres above the boundary z = 0)")
+        if self.closure.hydrodynamic and not mean_field:
+            raise ValueError(f"closure {self.closure.name!r} next to a plane boundary: the image kernels enter with "
+                             "g = 1 (g(|R_1 - R_2|) times the image is not a convolution); only closure='mean_field' "
+                             "is available in the half space")
+
+    def _image_kernel(self, ri, rj):
+        """Image part (..., 3, sources) from sources at ``rj`` to receivers at ``ri`` (class docstring)."""
+        from particles.greens.plane_images import image_block, image_propulsion
+
+        w_fs, w_wall, spec = self._weights
+        tt = image_block("tt", ri, rj, self.b, self.eta, w_fs, w_wall)
+        n_b = 0 if self.divergence_form else 3
+        k = np.zeros(tt.shape[:-2] + (3, 3 + n_b + (1 if self.slip else 0)))
+        k[..., :, 0:3] = tt
+        if n_b:
+            k[..., :, 3:6] = -self.kT * tt
+        if self.slip:
+            modes = SlipModes.uniaxial(self.p[None, :], **self.slip)
+            for key in self.slip:
+                mode = _MODE[key]
+                k[..., :, -1] += image_propulsion(mode, ri, rj, modes.full(mode)[0], self.b, self.eta, spec,
+                                                  MODE_RANK[mode])[0]
+        return k
 
     def _kernel(self, r):
         rr = np.linalg.norm(r, axis=-1)
@@ -500,7 +561,11 @@ class FixedOrientationPair:
         """``U`` (3, nx, ny, nz) at cell centres for the number density rho (nx, ny, nz)."""
         if self.conv is None:
             return np.zeros((3,) + self.shape)
-        return self.closure.pair_factor * self.conv(self.sources(rho, force))
+        src = self.sources(rho, force)
+        u = self.conv(src)
+        if self.images is not None:
+            u = u + self.images(src)
+        return self.closure.pair_factor * u
 
 
 def slip_fourier(k, p, slip, b):

@@ -33,6 +33,7 @@ from .geometry import Geometry
 from .greens import reflection as _rf
 from .greens import unbounded as _g
 from .greens import wall as _gw
+from .greens.plane_images import MIRROR
 from .harmonics import compact_basis, to_compact
 from .modes import ACTIVE_MODES, MODE_RANK, MODES, SlipModes
 from .unbounded import Unbounded
@@ -40,7 +41,6 @@ from .unbounded import Unbounded
 __all__ = ["PlaneBoundary", "FreeSurface", "Wall", "FluidInterface"]
 
 #: M = diag(1, 1, -1), the reflection in the plane z = 0
-MIRROR = np.diag([1.0, 1.0, -1.0])
 #: modes whose tensors are pseudotensors (an extra sign under reflection)
 PSEUDO_MODES = ("2a", "3a", "4a")
 

@@ -39,30 +39,16 @@ import numpy as np
 
 from . import _validate as _v
 from .geometry import Geometry, InPlane
-from .greens import reflection as _rf
+from .greens import plane_images as _pi
 from .greens import unbounded as _g
 from .greens import wall as _gw
 from .modes import MODE_RANK
-from .plane import MIRROR, FluidInterface, FreeSurface, PlaneBoundary, Wall
+from .plane import PlaneBoundary
 from .unbounded import Unbounded
 
 __all__ = ["PlaneMonolayer", "MonolayerGreens"]
 
 _Z = np.array([0.0, 0.0, 1.0])
-#: receiver points per call of the image propulsion (memory of the rank-3 modes' derivative tensors)
-_CHUNK = 2048
-
-
-def _boundary_parts(boundary):
-    """(w_fs, w_wall, reflection boundary spec) of a plane boundary geometry."""
-    if isinstance(boundary, FreeSurface):
-        return 1.0, 0.0, "free_surface"
-    if isinstance(boundary, Wall):
-        return 0.0, 1.0, "wall"
-    if isinstance(boundary, FluidInterface):
-        w_fs, w_w = boundary.weights
-        return float(w_fs), float(w_w), ("interface", boundary.viscosity_ratio)
-    raise ValueError(f"boundary must be a particles.FreeSurface, Wall or FluidInterface, got {type(boundary).__name__}")
 
 
 class MonolayerGreens:
@@ -86,17 +72,7 @@ class MonolayerGreens:
 
     def _image(self, block: str, x, b, eta):
         x = np.asarray(x, float)
-        h = self.height
-        out = 0.0
-        if self.w_fs:
-            xs = x + 2 * h * _Z  # receiver minus mirror source, R_i - M R_j
-            fs = {"tt": lambda: _g.mu_tt(xs, b, eta) @ MIRROR, "tr": lambda: -_g.mu_tr(xs, b, eta) @ MIRROR,
-                  "rt": lambda: _g.mu_rt(xs, b, eta) @ MIRROR, "rr": lambda: -_g.mu_rr(xs, b, eta) @ MIRROR}[block]()
-            out = out + self.w_fs * fs
-        if self.w_wall:
-            fn = {"tt": _gw.image_tt, "tr": _gw.image_tr, "rt": _gw.image_rt, "rr": _gw.image_rr}[block]
-            out = out + self.w_wall * fn(x + h * _Z, np.broadcast_to(h * _Z, x.shape), b, eta)
-        return out
+        return _pi.image_block(block, x + self.height * _Z, self.height * _Z, b, eta, self.w_fs, self.w_wall)
 
     def mu_tt(self, x, b, eta, regularize: bool = True):
         """``mu^TT_ij`` (..., 3, 3) at the in-plane offset ``x = R_i - R_j`` (..., 3), both spheres at height h."""
@@ -116,22 +92,8 @@ class MonolayerGreens:
 
     def _mode_image(self, mode, x, tensor, b):
         x = np.asarray(x, float)
-        t = np.asarray(tensor, float)
-        rank = MODE_RANK[mode]
-        lead = np.broadcast_shapes(x.shape[:-1], t.shape[:t.ndim - rank])
-        ri = np.broadcast_to(x, lead + (3,)).reshape(-1, 3) + self.height * _Z
-        per_point = t.ndim > rank
-        if per_point:
-            t = np.broadcast_to(t, lead + (3,) * rank).reshape((-1,) + (3,) * rank)
-        src = self.height * _Z
-        V = np.empty(ri.shape)
-        W = np.empty(ri.shape)
-        for a in range(0, ri.shape[0], _CHUNK):
-            sl = slice(a, a + _CHUNK)
-            v, w = _rf.image_propulsion_faxen(ri[sl], src, mode, t[sl] if per_point else t, b, self.viscosity,
-                                              self.boundary)
-            V[sl], W[sl] = v, w
-        return V.reshape(lead + (3,)), W.reshape(lead + (3,))
+        return _pi.image_propulsion(mode, x + self.height * _Z, self.height * _Z, tensor, b, self.viscosity,
+                                    self.boundary, MODE_RANK[mode])
 
     def propulsion_t(self, mode: str, x, tensor, b):
         """``pi^(T, l sigma)_ij . V_j^(l sigma)`` (..., 3) at the in-plane offset x: unbounded plus image."""
@@ -161,7 +123,7 @@ class PlaneMonolayer(Geometry):
         if not isinstance(boundary, PlaneBoundary):
             raise ValueError(f"boundary must be a plane boundary geometry (particles.FreeSurface, Wall or "
                              f"FluidInterface), got {type(boundary).__name__}")
-        w_fs, w_wall, spec = _boundary_parts(boundary)
+        w_fs, w_wall, spec = _pi.boundary_parts(boundary)
         super().__init__(boundary.radius, boundary.viscosity)
         try:
             h = float(height)
