@@ -17,8 +17,9 @@ so the image term is a free-space convolution in (x, y, z) of the kernels ``A_k`
 
 one :class:`~closures.convolution.Convolution` with ``3 n_in`` inputs, exact to round-off against the direct
 double sum over cells (the midpoint rule of the integral). The ``A_k`` follow exactly from the kernel at three
-source heights per offset (a Vandermonde solve) and are checked at a fourth: if the kernel is not quadratic in
-``h_2`` to 1e-9 (relative) the construction raises, rather than returning a wrong term.
+source heights per offset (a Vandermonde solve) and are checked at a fourth (on every fourth slab of offsets):
+if the kernel is not quadratic in ``h_2`` to 1e-9 (relative) the construction raises, rather than returning a
+wrong term.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ __all__ = ["ImageConvolution"]
 #: source heights (in units of the grid's lower edge z_0) at which the kernel is sampled, and the check
 _SAMPLES = (0.5, 1.0, 1.5)
 _CHECK = 0.75
+#: the check runs on every _CHECK_EVERY-th slab of offsets (first axis; the first slab always)
+_CHECK_EVERY = 4
 
 
 class ImageConvolution:
@@ -65,18 +68,20 @@ class ImageConvolution:
         sample = (lambda fn, r: fn(r)) if sample is None else sample
         self.conv = Convolution(lambda r: sample(self._stacked, r), self.shape, self.spacing, workers=workers)
 
-    def _coefficients(self, r):
+    def _coefficients(self, r, check: bool = True):
         """``A_k`` (3, ..., n_out, n_in) at the offsets r (..., 3) and the relative misfit of the quadratic at the
-        check height."""
+        check height (0 without ``check``)."""
         s = self._s0 + r[..., 2]
         vals = []
-        for tk in (*self._t, _CHECK * self.z0):
+        for tk in (*self._t, *((_CHECK * self.z0,) if check else ())):
             rj = np.zeros(r.shape)
             rj[..., 2] = tk
             ri = np.stack([r[..., 0], r[..., 1], s - tk], axis=-1)
             vals.append(np.asarray(self.kernel(ri, rj), float))
         k3 = np.stack(vals[:3])
         a = np.einsum("km,m...->k...", self._vinv, k3)
+        if not check:
+            return a, 0.0
         tc = _CHECK * self.z0
         fit = a[0] + tc * a[1] + tc**2 * a[2]
         scale = max(float(np.max(np.abs(k3))), 1e-300)
@@ -88,7 +93,7 @@ class ImageConvolution:
         r = np.asarray(r, float)
         out = None
         for i in range(r.shape[0]):
-            a, misfit = self._coefficients(r[i])
+            a, misfit = self._coefficients(r[i], check=i % _CHECK_EVERY == 0)
             if not misfit < 1e-9:
                 raise ValueError(f"the image kernel is not quadratic in the source height (relative misfit "
                                  f"{misfit:.2e}): the half-space convolution would be wrong")

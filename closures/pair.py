@@ -411,7 +411,8 @@ class FixedOrientationPair:
 
     Above a plane boundary the kernel is the unbounded one plus the image part
     (:mod:`particles.greens.plane_images`: mobility and every slip mode), the latter as the polynomial-in-height
-    convolution of :mod:`closures.images`; the images enter with g = 1, so only the mean field is accepted there
+    convolution of :mod:`closures.images` (sampled at the cell centres, whatever ``supersample``); the images
+    enter with g = 1, so only the mean field is accepted there
     (``g(|R_1 - R_2|) K_im`` is not a convolution). The image part has no overlap singularity
     (``|R_1 - M R_2| >= 2b``) and is not cut; its Brownian part is ``-kT K_im^TT . grad rho`` (the pair
     divergence of the image mobility vanishes, docs/conventions.md section 11).
@@ -466,8 +467,9 @@ class FixedOrientationPair:
             from particles.greens.plane_images import boundary_parts
 
             self._weights = boundary_parts(self.boundary)
-            self.images = ImageConvolution(self._image_kernel, self.shape, self.spacing, grid.axes_bounds[2][0],
-                                           sample=lambda fn, r: _supersampled(fn, r, self.spacing, int(supersample)))
+            # sampled at the cell centres: the images are smooth on the cell scale (|R_1 - M R_2| >= 2b), and
+            # their evaluation (numpy reflection of every slip mode) dominates the setup
+            self.images = ImageConvolution(self._image_kernel, self.shape, self.spacing, grid.axes_bounds[2][0])
         if self.periodic:
             correction = _periodic_correction(self, int(supersample), n_f=3)
             self.conv = Convolution(lambda k: self._fourier(k) + correction, self.shape, self.spacing, periodic=True)

@@ -522,14 +522,20 @@ class SoftWalls(Field):
 
 
 class SphericalConfinement(Field):
-    """Confinement to a sphere of radius R about the origin (section `sec:Active-pressure`).
+    """Confinement to a sphere of radius R about ``centre`` (default the origin; section `sec:Active-pressure`),
+    ``r = |R - centre|``.
 
     ``form="paper"``: exactly as printed, ``U = k_c exp(1/(R - r))/(R_max - r)`` for ``R < r < R_max``
     (lengths in the caller's units, so ``1/(R - r)`` is taken as a number), infinite beyond R_max.
     ``form="smooth"``: ``U = (k_c/2)(r - R)^2`` for ``r > R`` (k_c then a stiffness [force/length]).
     """
 
-    def __init__(self, radius: float, strength: float, r_max: float | None = None, form: str = "smooth"):
+    def __init__(self, radius: float, strength: float, r_max: float | None = None, form: str = "smooth",
+                 centre=(0.0, 0.0, 0.0)):
+        c = np.asarray(centre, float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"centre must be a finite 3-vector, got {centre!r}")
+        self.centre = c
         self.R = _v.positive_scalar(radius, "radius")
         self.kc = _v.positive_scalar(strength, "strength")
         if form not in ("paper", "smooth"):
@@ -565,23 +571,25 @@ class SphericalConfinement(Field):
 
     def forces_torques(self, positions, orientations, t=0.0):
         pos = np.asarray(positions, float)
-        r = np.linalg.norm(pos, axis=-1)
+        rel = pos - self.centre
+        r = np.linalg.norm(rel, axis=-1)
         _, fr = self._radial(r)
         with np.errstate(invalid="ignore", divide="ignore"):
-            F = np.where(r[..., None] > 0, fr[..., None] * pos / r[..., None], 0.0)
+            F = np.where(r[..., None] > 0, fr[..., None] * rel / r[..., None], 0.0)
         shape = _shape(pos, orientations)
         return _to(F, shape), np.zeros(shape)
 
     def energy(self, positions, orientations, t=0.0):
-        r = np.linalg.norm(np.asarray(positions, float), axis=-1)
+        r = np.linalg.norm(np.asarray(positions, float) - self.centre, axis=-1)
         return self._radial(r)[0].sum(axis=-1)
 
     def point_energy(self, positions, orientations, t=0.0):
-        r = np.linalg.norm(np.asarray(positions, float), axis=-1)
+        r = np.linalg.norm(np.asarray(positions, float) - self.centre, axis=-1)
         return _to(self._radial(r)[0], _shape(positions, orientations)[:-1])
 
     def __repr__(self) -> str:
-        return f"SphericalConfinement(R={self.R}, strength={self.kc}, form={self.form!r})"
+        c = "" if not np.any(self.centre) else f", centre={self.centre.tolist()}"
+        return f"SphericalConfinement(R={self.R}, strength={self.kc}, form={self.form!r}{c})"
 
 
 # --------------------------------------------------------------------------- pair fields

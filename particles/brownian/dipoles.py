@@ -114,6 +114,9 @@ def _fixed_orientation_fields(fields, kc_check):
                                  f"form={getattr(f, 'form', None)!r}; supported: {supported}")
             if np.isfinite(big_r):
                 raise ValueError(f"fields: one SphericalConfinement only; supported: {supported}")
+            if np.any(f.centre != 0):
+                raise ValueError(f"fields: the fixed-orientation integrator's confinement is centred at the origin, "
+                                 f"got centre={f.centre.tolist()}; supported: {supported}")
             big_r, k_c = float(f.R), float(f.kc)
         elif isinstance(f, _f.ConstantForce) and type(f) in (_f.ConstantForce, _f.Gravity):
             if f.force[0] != 0 or f.force[1] != 0 or f.force[2] > 0:

@@ -275,7 +275,9 @@ def continuum_summary(study: Study, eq, field) -> tuple[dict, list[str]]:
     exist (:mod:`particles.exact`): trap moments, sedimentation tails, the ideal-gas pressure sum rule."""
     ph = study["physics"]
     d_t, d_r, _ = study.adapter.diffusivities(study)
-    lines = [f"{study.model}: kT = {ph['kT']:g}, v0 = {ph['v0']:g}, D_T = {d_t:.4g}, D_R = {d_r:.4g}, grid "
+    # next to a plane boundary the mobilities depend on the height: the bulk values are named as such
+    where = "" if getattr(study.geometry, "uniform", True) else f" (bulk values; kT mu(z) above the {ph['geometry']})"
+    lines = [f"{study.model}: kT = {ph['kT']:g}, v0 = {ph['v0']:g}, D_T = {d_t:.4g}, D_R = {d_r:.4g}{where}, grid "
              f"{'x'.join(map(str, field.grid.shape))}, scheme {study['numerics']['scheme']}"]
     vals: dict = {}
     study.adapter.summary(study, eq, field, vals, lines)

@@ -113,6 +113,14 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         supersample: sub-points per axis of the cell-averaged pair kernels.
         block_energy: paper's form only: cells where ``U >= block_energy kT`` are closed (zero density, no flux),
             since the printed potential diverges at r_max.
+
+    Above a plane boundary z = 0 (``geometry`` a :class:`particles.Wall`, :class:`particles.FreeSurface` or
+    :class:`particles.FluidInterface`; the confinement centred above it, the grid's lower edge at z >= b) the
+    one-body flux is ``J = [v0 p + V^img(z) + mu(z) . F] rho - kT mu(z) . grad rho`` with the one-body mobility
+    ``mu(z) = diag(mu_par, mu_par, mu_perp)`` of the geometry at the faces and ``V^img`` the lone swimmer's
+    image-induced velocity (:meth:`~particles.geometry.Geometry.self_propulsion` of its slip modes); the
+    pair velocity adds the image kernels (:class:`closures.pair.FixedOrientationPair`, mean field only). The
+    fluid pressure (:meth:`pressure`) is not available there (no image pressure kernels).
     """
 
     default_scheme = "central"
@@ -120,6 +128,9 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
     min_cells = 4
     closures_allowed = True
     rotates = False
+    #: above a plane boundary (particles.Wall, FreeSurface, FluidInterface): mu(z) at the faces, the lone
+    #: swimmer's image propulsion and the image pair kernels (class docstring)
+    nonuniform_geometry = True
 
     def __init__(self, geometry, *, kT: float, v0: float = 0.0, omega: float = 0.0, fields=None,
                  closure="mean_field", scheme: str | None = None, orientation=(0.0, 0.0, 1.0), slip=None,
@@ -164,7 +175,7 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
 
     def _blocked(self, pos):
         """Points (..., 3) closed off by the paper's diverging potential (all False for the smooth form)."""
-        r = np.linalg.norm(pos, axis=-1)
+        r = np.linalg.norm(pos - self.confinement.centre, axis=-1)
         if self.confinement.form != "paper":
             return np.zeros(r.shape, bool)
         inside = r < self.confinement.r_max
@@ -196,11 +207,29 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         coords = grid.axes_coords
         centres = np.stack(np.meshgrid(*coords, indexing="ij"), axis=-1)
         open_ = ~self._blocked(centres)
+        nonuniform = not getattr(self.fluid, "uniform", True)
+        if nonuniform and not grid.axes_bounds[2][0] >= self.b * (1 - 1e-12):
+            raise ValueError(f"above a plane boundary the grid's lower edge z = {grid.axes_bounds[2][0]:g} must be >= "
+                             f"b = {self.b:g} (sphere centres above the boundary z = 0)")
         u0, dif = [], []
         for a, ((lo, _), n, h) in enumerate(zip(grid.axes_bounds, grid.shape, grid.discretization)):
             ax = list(coords)
             ax[a] = lo + h * np.arange(n + 1)
             faces = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1)
+            if nonuniform:  # mu(z) and the image self-propulsion at the faces (class docstring)
+                pts = faces.reshape(-1, 3)
+                mob = self.fluid.self_mobility(pts)[:, a, a].reshape(faces.shape[:-1])
+                u = self.v0 * self.p[a] + mob * self.external_force(faces)[..., a]
+                if self.slip:
+                    modes = SlipModes.uniaxial(np.broadcast_to(self.p, pts.shape), **self.slip)
+                    u = u + self.fluid.self_propulsion(pts, modes)[0][:, a].reshape(faces.shape[:-1])
+                o = np.moveaxis(open_, a, 0)
+                fo = np.zeros((n + 1,) + o.shape[1:], bool)
+                fo[1:-1] = o[1:] & o[:-1]
+                fo = np.moveaxis(fo, 0, a)
+                u0.append(np.where(fo, u, 0.0))
+                dif.append(np.where(fo, self.kT * mob, 0.0))
+                continue
             # a face is open when both its cells are open (boundary faces are walls anyway)
             o = np.moveaxis(open_, a, 0)
             fo = np.zeros((n + 1,) + o.shape[1:], bool)
@@ -211,14 +240,19 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
             dif.append(np.where(fo, self.D_t, 0.0))
         self._cache.update(u0=u0, dif=dif, open=open_, face_open=[d > 0 for d in dif],
                            force=np.moveaxis(self.external_force(centres), -1, 0), centres=centres)
-        self._cache["pair"] = None
-        if self.nonlinear:
+        self._cache["pair"] = None  # built on first use (_pair): the one-body operator does not need it
+        return self._cache
+
+    def _pair(self, grid):
+        """The pair operator (:class:`closures.pair.FixedOrientationPair`) of the grid, built once; None without
+        a hydrodynamic closure."""
+        d = self._data(grid)
+        if d["pair"] is None and self.nonlinear:
             from closures.pair import FixedOrientationPair
 
-            self._cache["pair"] = FixedOrientationPair(self.fluid, kT=self.kT, grid=grid, orientation=self.p,
-                                                       closure=self.closure, slip=self.slip,
-                                                       supersample=self.supersample)
-        return self._cache
+            d["pair"] = FixedOrientationPair(self.fluid, kT=self.kT, grid=grid, orientation=self.p,
+                                             closure=self.closure, slip=self.slip, supersample=self.supersample)
+        return d["pair"]
 
     # ------------------------------------------------------------------ operator
     def pair_velocity(self, rho, grid) -> np.ndarray:
@@ -227,9 +261,10 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         rho = np.asarray(rho, float)
         if rho.shape != tuple(grid.shape):
             raise ValueError(f"rho must have the grid shape {tuple(grid.shape)}, got {rho.shape}")
-        if d["pair"] is None:
+        pair = self._pair(grid)
+        if pair is None:
             return np.zeros((3,) + rho.shape)
-        return d["pair"].velocity(rho, d["force"])
+        return pair.velocity(rho, d["force"])
 
     def face_velocities(self, grid, rho=None) -> list:
         """Face-normal velocities per axis (n_a + 1 faces along axis a): one-body (exact at the faces) plus the
@@ -294,7 +329,8 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         (with a closure at the pair velocity of the density ``state``, a field or its data)."""
         rho = None if state is None else np.asarray(getattr(state, "data", state), float)
         vel = self.face_velocities(grid, rho)
-        rate = sum(np.abs(u).max() / h + 2 * self.D_t / h**2 for u, h in zip(vel, grid.discretization))
+        dif = self._data(grid)["dif"]
+        rate = sum(np.abs(u).max() / h + 2 * d.max() / h**2 for u, d, h in zip(vel, dif, grid.discretization))
         return 1.0 / rate
 
     def advection_dt(self, grid, state=None) -> float:
@@ -386,14 +422,16 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         return positions
 
     def moments(self, state) -> dict:
-        """``mass``, mean position ``mean_x, mean_y, mean_z``, second moments about the origin (the confinement
-        centre) ``x2, y2, z2`` and the anisotropy ``z2/x2`` (< 1 oblate, > 1 prolate for p = z_hat)."""
+        """``mass``, mean position ``mean_x, mean_y, mean_z``, second moments about the confinement centre
+        ``x2, y2, z2`` and the anisotropy ``z2/x2`` (< 1 oblate, > 1 prolate for p = z_hat)."""
         grid = state.grid
         X = np.meshgrid(*grid.axes_coords, indexing="ij")
+        c = self.confinement.centre
+        X2 = [x - ci for x, ci in zip(X, c)]
         w = state.data * np.prod(grid.discretization)
         mass = float(w.sum())
         avg = lambda q: float((w * q).sum() / mass)  # noqa: E731
-        x2, y2, z2 = (avg(x**2) for x in X)
+        x2, y2, z2 = (avg(x**2) for x in X2)
         out = {"mass": mass}
         out.update({f"mean_{q}": avg(x) for q, x in zip("xyz", X)})
         out.update({"x2": x2, "y2": y2, "z2": z2, "anisotropy": z2 / x2})
@@ -414,6 +452,9 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
             raise ValueError(f"part must be 'total', 'force' or 'active', got {part!r}")
         if int(supersample) < 1:
             raise ValueError(f"supersample must be >= 1, got {supersample!r}")
+        if getattr(self.fluid, "kernels", None) is None or self.fluid.kernels.pressure_pair is None:
+            raise NotImplementedError(f"the fluid pressure of {type(self.fluid).__name__} needs its pressure kernels "
+                                      "(the image pressure next to a plane boundary is not available)")
         pts = np.asarray(points, float)
         if pts.ndim != 2 or pts.shape[1] != 3 or not np.all(np.isfinite(pts)):
             raise ValueError(f"points must be a finite (P, 3) array, got shape {pts.shape}")
@@ -435,7 +476,7 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
 
     def sphere_pressure(self, field, theta, *, radius: float | None = None, n_phi: int = 32, part: str = "total",
                         supersample: int = 2) -> np.ndarray:
-        """Pressure on the sphere ``|r| = radius`` (default: the confinement radius R) at polar angles ``theta``
+        """Pressure on the sphere ``|r - centre| = radius`` (default: the confinement radius R) at polar angles ``theta``
         (measured from p) (n,), averaged over ``n_phi`` azimuths [force/area] (:meth:`pressure`)."""
         th = np.atleast_1d(np.asarray(theta, float))
         if th.ndim != 1 or not np.all((th >= 0) & (th <= np.pi)):
@@ -451,8 +492,8 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         e2 = np.cross(self.p, e1)
         ph = 2 * np.pi * (np.arange(int(n_phi)) + 0.5) / int(n_phi)
         T, P = np.meshgrid(th, ph, indexing="ij")
-        pts = R * (np.sin(T)[..., None] * (np.cos(P)[..., None] * e1 + np.sin(P)[..., None] * e2)
-                   + np.cos(T)[..., None] * self.p)
+        pts = self.confinement.centre + R * (np.sin(T)[..., None] * (np.cos(P)[..., None] * e1 + np.sin(P)[..., None] * e2)
+                                             + np.cos(T)[..., None] * self.p)
         vals = self.pressure(field, pts.reshape(-1, 3), part=part, supersample=supersample)
         return vals.reshape(T.shape).mean(axis=1)
 

@@ -1,7 +1,9 @@
 """Adapter of :class:`smolu.models.dipoles3d.ConfinedDipoles3D`: N active dipoles with a fixed orientation in a
 spherical confinement, with the pair closure of ``[closure]`` (section `sec:Active-pressure`).
 
-Study: ``[physics.confinement]`` (required: ``radius`` R, ``strength``, ``form``, ``r_max``), ``physics.orientation``
+Study: ``[physics.confinement]`` (required: ``radius`` R, ``strength``, ``form``, ``r_max``, ``centre``),
+``physics.geometry`` (unbounded or a plane boundary z = 0 below the grid: mu(z), the lone swimmer's image
+propulsion and the image pair kernels, mean field only), ``physics.orientation``
 (3,), ``[physics.gravity]``, ``[physics.slip]`` (V2s, ... through the hydrodynamic closure), ``[closure]``
 (``name``, ``n_particles`` N: the mass of the density); closed grid ``x``, ``y``, ``z``,
 ``shape = (nx, ny, nz)``; the steady solver (Anderson fixed point). Summary: the second moments and the
@@ -38,6 +40,9 @@ class Dipoles3DAdapter(Adapter, model="dipoles3d"):
                                         "smooth", choices=("smooth", "paper")),
         "physics.confinement.r_max": key("float", "outer radius R_max > R of the paper's form [length]", None, gt=0,
                                          lt=INF),
+        "physics.confinement.centre": key("floats", "centre of the confining sphere [length]; above a plane boundary "
+                                                    "(physics.geometry) it must lie above it", [0.0, 0.0, 0.0],
+                                          gt=-INF, lt=INF, length=3),
     }
 
     def rules(self, data, errors):
@@ -51,12 +56,18 @@ class Dipoles3DAdapter(Adapter, model="dipoles3d"):
                           "closure.name = \"mean_field\" or remove them")
         if ph.get("orientation") is not None and not any(ph["orientation"]):
             errors.append("physics.orientation must be a non-zero vector")
+        z = data["numerics"]["grid"].get("z")
+        if ph.get("geometry", "unbounded") != "unbounded" and z is not None and z[0] < ph["radius"]:
+            errors.append(f"numerics.grid.z[0] = {z[0]!r} is below the sphere radius: above a plane boundary "
+                          f"(physics.geometry = {ph['geometry']!r}) the grid must start at z >= physics.radius = "
+                          f"{ph['radius']!r}")
 
     def confinement(self, study):
         from particles.fields import SphericalConfinement
 
         c = study["physics"]["confinement"]
-        return SphericalConfinement(c["radius"], c["strength"], r_max=c["r_max"], form=c["form"])
+        return SphericalConfinement(c["radius"], c["strength"], r_max=c["r_max"], form=c["form"],
+                                    centre=c["centre"] or (0.0, 0.0, 0.0))
 
     def fields(self, study):
         from particles import fields as F

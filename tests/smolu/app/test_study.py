@@ -363,16 +363,19 @@ def test_interface_needs_a_viscosity_ratio_and_takes_inf():
 @pytest.mark.parametrize("path", [p for p in STUDIES if not p.stem.startswith("height3d") and "geometry" not in
                                   p.read_text()], ids=lambda p: p.stem)
 def test_models_with_bulk_mobilities_refuse_a_plane_boundary(path):
-    """Every model whose continuum has bulk mobilities (trap3d, harmonic3d, dipoles3d, fixed3d) refuses a
+    """Every model whose continuum has bulk mobilities (trap3d, harmonic3d, fixed3d) refuses a
     position-dependent geometry instead of silently using mu_T, mu_R; an in-plane model (abp2d) asks for the
     height of its plane above the boundary (physics.height: the monolayer geometry)."""
     text = path.read_text()
     model = S.parse_study(text).model
     with pytest.raises(S.StudyError) as err:
         S.parse_study(text, overrides={"physics.geometry": PLANE})
+    if model == "dipoles3d":  # it takes mu(z) and the images; this grid reaches through the boundary
+        assert "numerics.grid.z[0] = -6.0 is below the sphere radius: above a plane boundary" in str(err.value)
+        return
     if model == "abp2d":
         assert f"missing key physics.height: model 'abp2d' moves in a plane, so physics.geometry = '{PLANE}'" in \
             str(err.value)
         return
     assert (f"physics.geometry = '{PLANE}' (position-dependent mobilities) is not available for model '{model}'"
-            in str(err.value)) and "models that take it: height3d" in str(err.value)
+            in str(err.value)) and "models that take it: height3d, dipoles3d" in str(err.value)

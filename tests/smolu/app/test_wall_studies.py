@@ -217,3 +217,28 @@ def test_a_trapped_monolayer_above_the_wall_moves_with_the_wall_mobilities(tmp_p
     c = summary["compare"]["values"]
     for marg in ("xy", "xtheta"):
         assert chi2_ok(c[marg]["chi2_per_dof"], c[marg]["cells"]), c[marg]
+
+
+# ---------------------------------------------------------------------------------------------- 3D half space
+def test_confined_dipoles_above_a_wall_from_a_study_file(tmp_path):
+    """The 3D half-space model through the study layer: the one-body operator is the model's on particles.Wall
+    (mu(z) at the faces), the mean field runs with the images; the wall changes the cloud against the same
+    study in bulk fluid; a grid reaching below b is refused."""
+    text = (STUDIES / "dipoles3d_wall.toml").read_text()
+    quick = {"numerics.grid.shape": [10, 10, 10], "output.figures": False}
+    st = S.parse_study(text, overrides=quick)
+    assert type(st.geometry).__name__ == "Wall"
+    eq = S.build_equation(st)
+    assert eq.confinement.centre.tolist() == [0.0, 0.0, 4.5]
+    vals = {}
+    for geo in ("wall", "unbounded"):
+        s = S.parse_study(text, overrides={**quick, "physics.geometry": geo})
+        folder = R.ResultsFolder(tmp_path / geo, s)
+        vals[geo] = R.run_continuum(s, folder, quiet=True)
+    summary = (tmp_path / "wall" / "summary.txt").read_text()
+    assert "bulk values; kT mu(z) above the wall" in summary
+    w = json.loads((tmp_path / "wall" / "summary.json").read_text())["continuum"]["values"]
+    u = json.loads((tmp_path / "unbounded" / "summary.json").read_text())["continuum"]["values"]
+    assert abs(w["anisotropy"] - u["anisotropy"]) > 0.1, (w["anisotropy"], u["anisotropy"])
+    with pytest.raises(S.StudyError, match=r"numerics.grid.z\[0\] = 0.5 is below the sphere radius"):
+        S.parse_study(text, overrides={"numerics.grid.z": [0.5, 8.0]})
