@@ -447,11 +447,28 @@ class Wall(PlaneBoundary, name="wall"):
     def rigid_body_motion(self, positions, forces=None, torques=None, modes=None) -> tuple[np.ndarray, np.ndarray]:
         """Velocities and angular velocities (N, 3), (N, 3): the unbounded superposition (compiled) plus the images
         of every sphere's force, torque and slip flows seen by every sphere, itself included (compiled, one
-        O(N^2) pass parallel over receivers: :mod:`particles._wall_kernels`)."""
+        O(N^2) pass parallel over receivers that also sums the direct pairs: :func:`particles._wall_kernels.
+        pair_motion`); the one-body terms and the overlap form of close pairs as in :meth:`Unbounded.rigid_body_motion`."""
+        from ._wall_kernels import COMPILED_MODES, pair_motion
+
         pos, f, t, modes = self._config(positions, forces, torques, modes)
-        V, W = self._bulk.rigid_body_motion(pos, forces=f, torques=t, modes=modes)
-        v, w = self._images(pos, f, t, modes)
-        return V + v, W + w
+        bulk = self._bulk
+        V, W = pair_motion(pos, f, t, modes, self.radius, self.viscosity, which=COMPILED_MODES)
+        if f is not None:
+            V += bulk.mu_t * f
+        if t is not None:
+            W += bulk.mu_r * t
+        if modes is not None:
+            V += modes.active_velocity()
+            W += modes.active_angular_velocity(self.radius)
+        if (f is not None or t is not None) and pos.shape[0] > 1:
+            bulk._overlap_correction(pos, f, t, V, W)
+        rest = () if modes is None else tuple(m for m in ACTIVE_MODES if m not in COMPILED_MODES
+                                              and np.any(modes.compact(m)))
+        if rest:  # images of modes the kernel leaves out (numpy)
+            v, w = _image_apply(pos, lambda ri, rj, j: self._mode_images(ri, rj, j, modes, only=rest))
+            V, W = V + v, W + w
+        return V, W
 
     def apply_mobility(self, positions, forces=None, torques=None) -> tuple[np.ndarray, np.ndarray]:
         """``(V, Omega) = mu . (F, T)`` (matrix-free)."""

@@ -154,7 +154,9 @@ class ABP2D(Model, name="abp2d"):
             (in-plane force components, torque about z); the force must not depend on the orientation.
         scheme: ``"upwind"`` (default) or ``"central"`` (see module docstring).
         closure: the two-body term (:mod:`closures.registry` name or instance; None = one-body equation);
-        slip: the neighbours' slip amplitudes (:data:`closures.pair.SLIP_KEYS`); supersample: sub-points per
+        slip: the slip amplitudes (:data:`closures.pair.SLIP_KEYS`) of every particle: they act on the neighbours
+            (the pair term) and, above a boundary (a monolayer geometry), on the swimmer itself through its image
+            (:attr:`self_image`: speed, drift across p and turning rate); supersample: sub-points per
         axis of the cell-averaged kernels; angular_order: harmonics of an orientation-resolved g kept
         (:class:`closures.pair.MonolayerPair`).
     """
@@ -175,17 +177,29 @@ class ABP2D(Model, name="abp2d"):
         self.closure = None if closure is None else registry.get(closure)
         if self.closure is not None and self.closure.name == "ideal":
             self.closure = None
-        if slip and (self.closure is None or not self.closure.hydrodynamic):
-            raise ValueError("slip amplitudes of the neighbours need a hydrodynamic closure "
+        if slip and (self.closure is None or not self.closure.hydrodynamic) and not getattr(geometry, "inplane_only",
+                                                                                             False):
+            raise ValueError("slip amplitudes act on the neighbours only in unbounded fluid: they need a hydrodynamic closure "
                              "(closure='mean_field', 'excluded_volume' or 'tabulated')")
         self.slip = dict(slip or {})
-        if self.slip and getattr(geometry, "inplane_only", False):
-            raise ValueError(f"slip amplitudes next to a boundary ({type(geometry).__name__}) are not available in "
-                             "abp2d yet: the image of a swimmer's own slip changes its speed, which the model does "
-                             "not carry; give v0 only")
+        # the lone swimmer's own image next to a boundary (a monolayer geometry): (V_par, V_perp, Omega_z)
+        self.self_image = self._self_image(geometry) if self.slip else (0.0, 0.0, 0.0)
         self.supersample = int(supersample)
         self.angular_order = angular_order
         self._cache: dict = {}
+
+    def _self_image(self, geometry):
+        """``(V_par, V_perp, Omega_z)`` of a lone swimmer with the slip amplitudes ``slip`` and p = x_hat in the
+        plane (:meth:`~particles.geometry.Geometry.self_propulsion`; zero in unbounded fluid): the image of its own
+        slip flow adds ``V_par p + V_perp (z x p)`` to its velocity and ``Omega_z`` to its turning rate, the same
+        for every theta (rotation invariance about the normal)."""
+        from particles.modes import SlipModes
+
+        if not getattr(geometry, "inplane_only", False):
+            return 0.0, 0.0, 0.0
+        p = np.array([[1.0, 0.0, 0.0]])
+        v, w = geometry.self_propulsion(np.zeros((1, 3)), SlipModes.uniaxial(p, **self.slip))
+        return float(v[0, 0]), float(v[0, 1]), float(w[0, 2])
 
     # ------------------------------------------------------------------ fields at the faces
     def _orientations(self, theta) -> np.ndarray:
@@ -216,12 +230,14 @@ class ABP2D(Model, name="abp2d"):
         yf = y0 + hy * np.arange(ny + 1)
         ax = self.mu_t * self._planar_force(xf, yc, tc, t, 0)
         ay = self.mu_t * self._planar_force(xc, yf, tc, t, 1)
-        ex, ey = self.v0 * np.cos(tc), self.v0 * np.sin(tc)
+        v_par, v_perp, w_z = self.self_image
+        a = self.v0 + v_par  # along p; v_perp along z x p (the lone swimmer's image, zero in bulk)
+        ex, ey = a * np.cos(tc) - v_perp * np.sin(tc), a * np.sin(tc) + v_perp * np.cos(tc)
         ux = np.ascontiguousarray(ex[None, None, :] + ax[:, :, None])
         uy = np.ascontiguousarray(ey[None, None, :] + ay[:, :, None])
         tf = ht * np.arange(nt + 1)
         torque = self.forces_torques(self._points(xc, yc), self._orientations(tf), t)[1][..., 2]
-        ut = np.ascontiguousarray(self.omega + self.mu_r * torque)  # (nx, ny, nt + 1)
+        ut = np.ascontiguousarray(self.omega + w_z + self.mu_r * torque)  # (nx, ny, nt + 1)
         return (ux, uy, ut), (np.ascontiguousarray(ax), np.ascontiguousarray(ay), ex, ey, ut)
 
     def _faces(self, grid, t=None):

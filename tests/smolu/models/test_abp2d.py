@@ -305,3 +305,34 @@ def test_nonseparable_anisotropic_trap_moments_converge_to_the_exact_ones():
         got = np.array([(w * x**2).sum(), (w * y**2).sum(), (w * x * y).sum()]) / w.sum()
         errors.append(np.abs(got / want - 1).max())
     assert errors[1] < 0.035 and errors[0] / errors[1] > 3.5  # second order towards the exact moments
+
+
+def test_a_swimmer_above_a_boundary_feels_its_own_image():
+    """Slip next to a plane boundary (monolayer geometry): the lone swimmer's image changes its speed (3t source
+    dipole: slower above a wall), the steady trap moments follow the exact ones at v0 + V_par; a rotlet-like 3a
+    mode turns it about the normal in opposite senses above a wall and a free surface (the circling of bacteria
+    reverses at a free surface, Di Leonardo et al., PRL 106, 038101 (2011)); in bulk nothing changes."""
+    eta = 1 / (8 * np.pi)
+    wall = particles.Wall(1.0, eta).monolayer(1.5)
+    free = particles.FreeSurface(1.0, eta).monolayer(1.5)
+    assert ABP2D(FLUID, kT=1.0, v0=1.0, slip={"V3t": 1.0}, closure="mean_field").self_image == (0.0, 0.0, 0.0)
+    want_v, want_w = wall.self_propulsion(np.zeros((1, 3)), particles.SlipModes.uniaxial(
+        np.array([[0.0, 1.0, 0.0]]), V3t=100.0, V3a=100.0))  # any in-plane p: here y
+    eq = ABP2D(wall, kT=1.0, v0=1.0, slip={"V3t": 100.0, "V3a": 100.0}, fields=F.HarmonicTraps(1.0),
+               scheme="central")
+    v_par, v_perp, w_z = eq.self_image
+    assert v_par == pytest.approx(want_v[0, 1], rel=1e-12) and abs(v_perp) < 1e-12
+    assert w_z == pytest.approx(want_w[0, 2], rel=1e-12) and v_par < -0.05  # measured -0.0914
+    w_free = ABP2D(free, kT=1.0, v0=1.0, slip={"V3a": 100.0}).self_image[2]
+    assert w_z < 0 < w_free and w_free == pytest.approx(-w_z, rel=1e-6)  # measured -/+ 0.0686
+    # the trap moments at the image-corrected speed (the V3a turning alone is tested above; here V3t only)
+    eq = ABP2D(wall, kT=1.0, v0=1.0, slip={"V3t": 100.0}, fields=F.HarmonicTraps(1.0), scheme="central")
+    grid = make_grid((-6, 6), (-6, 6), (32, 32, 16))
+    kw = dict(kT=1.0, fields=F.HarmonicTraps(1.0), scheme="central")
+    r2 = eq.moments(eq.steady_state(grid))["r2"]
+    r2_eff = ABP2D(wall, v0=1.0 + v_par, **kw).moments(ABP2D(wall, v0=1.0 + v_par, **kw).steady_state(grid))["r2"]
+    r2_bare = ABP2D(wall, v0=1.0, **kw).moments(ABP2D(wall, v0=1.0, **kw).steady_state(grid))["r2"]
+    assert r2 == pytest.approx(r2_eff, rel=1e-10)
+    exact = 2 * trap_moments(2, wall.mu_t, wall.mu_r, 1.0 + v_par, wall.mu_t)["x2"]
+    bare = 2 * trap_moments(2, wall.mu_t, wall.mu_r, 1.0, wall.mu_t)["x2"]
+    assert (r2_bare - r2) == pytest.approx(bare - exact, rel=0.1), (r2, r2_bare, exact, bare)

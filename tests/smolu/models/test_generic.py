@@ -382,8 +382,8 @@ def test_only_monolayer_models_take_a_monolayer_above_a_boundary():
         if cls.inplane_geometry:
             m = cls(layer, **CONFIGS[name]["kw"])
             assert m.mu_t == layer.mu_t < particles.Unbounded(1.0, 1.0).mu_t  # mu_par(1.5 b) < mu_T
-            with pytest.raises(ValueError, match="slip amplitudes next to a boundary"):
-                cls(layer, kT=1.0, closure="mean_field", slip={"V2s": 1.0})
+            # slip acts on the swimmer itself through its image (test_abp2d: the image self-propulsion)
+            assert cls(layer, kT=1.0, slip={"V3t": 1.0}).self_image[0] < 0
             continue
         with pytest.raises(ValueError, match="not a monolayer model"):
             cls(layer, **CONFIGS[name]["kw"])
