@@ -21,7 +21,9 @@ turn.
   surface and the wall (symmetric positive definite as both are); the flow in fluid 2 (z < 0) is
   :func:`particles.greens.reflection.interface_flow`.
 
-Slip-mode dissipation next to a boundary is not available (body forces and torques only: ``(F, T) . mu . (F, T)``).
+Dissipation: ``(F, T) . mu . (F, T)`` plus the slip terms at the level of :meth:`Unbounded.dissipation` (the exact
+one-body terms, the 2s pair term), with the images: the mirror system for the free surface, the image strain of
+:func:`particles.greens.reflection.image_faxen_strain` for the wall, their weighted sum for the interface.
 """
 
 from __future__ import annotations
@@ -106,6 +108,31 @@ class PlaneBoundary(Geometry):
         from .plane_monolayer import PlaneMonolayer
 
         return PlaneMonolayer(self, height)
+
+    def _slip_dissipation(self, pos, modes: SlipModes, spec) -> float:
+        """Slip part of the dissipation at the level of :meth:`Unbounded.dissipation` (the exact one-body K, the
+        2s pair term) plus the images: ``- (20/3) pi eta b^2 sum_i sum_j V_i^(2s) : (1 + b^2 lap/10) e^img_j(R_i)``
+        over every pair including i = j (a lone stresslet works against its own image);
+        :func:`particles.greens.reflection.image_faxen_strain` (``spec`` the reflection spec)."""
+        from .unbounded import DISSIPATION_COEFFICIENT
+
+        b, eta = self.radius, self.viscosity
+        total = 0.0
+        for mode, k in DISSIPATION_COEFFICIENT.items():
+            full = modes.full(mode)
+            total += np.pi * eta * b * k * float(np.sum(full * full))
+        e2 = modes.full("2s")
+        if not np.any(e2):
+            return total
+        n = pos.shape[0]
+        if n > 1:
+            total += self._bulk._pair_dissipation_2s(pos, e2)
+        i, j = np.repeat(np.arange(n), n), np.tile(np.arange(n), n)
+        for a in range(0, n * n, _CHUNK):
+            ii, jj = i[a:a + _CHUNK], j[a:a + _CHUNK]
+            strain = _rf.image_faxen_strain(pos[ii], pos[jj], "2s", e2[jj], b, eta, spec)
+            total += -(20.0 / 3.0) * np.pi * eta * b**2 * float(np.einsum("pab,pab->", e2[ii], strain))
+        return total
 
     def _one_body(self, positions, modes: SlipModes):
         """Validated positions and modes of lone spheres (heights checked; centres may coincide)."""
@@ -569,13 +596,14 @@ class Wall(PlaneBoundary, name="wall"):
         return out
 
     def dissipation(self, positions, forces=None, torques=None, modes=None) -> float:
-        """Power dissipated by body forces and torques, ``(F, T) . mu . (F, T)`` [force velocity]; slip modes are
-        not available next to a boundary (module docstring)."""
+        """Power dissipated in z > 0 [force velocity] at the level of :meth:`Unbounded.dissipation`:
+        ``(F, T) . mu . (F, T)`` with the RPB mobility, the exact one-body slip terms and the 2s pair term of every
+        pair, direct and through the image, a lone sphere's own image included (:meth:`_slip_dissipation`)."""
+        pos, f, t, modes = self._config(positions, forces, torques, modes)
+        total = super().dissipation(pos, f, t) if (f is not None or t is not None) else 0.0
         if modes is not None:
-            raise NotImplementedError(f"{type(self).__name__}.dissipation of slip modes is not available (body "
-                                      "forces and torques only)")
-        pos, f, t, _ = self._config(positions, forces, torques)
-        return super().dissipation(pos, f, t)
+            total += self._slip_dissipation(pos, modes, "wall")
+        return total
 
 
 class FluidInterface(PlaneBoundary, name="interface"):
@@ -696,12 +724,14 @@ class FluidInterface(PlaneBoundary, name="interface"):
         return out
 
     def dissipation(self, positions, forces=None, torques=None, modes=None) -> float:
-        """``(F, T) . mu . (F, T)`` in both fluids [force velocity] (body forces and torques only)."""
-        if modes is not None:
-            raise NotImplementedError(f"{type(self).__name__}.dissipation of slip modes is not available (body "
-                                      "forces and torques only)")
-        pos, f, t, _ = self._config(positions, forces, torques)
-        return Geometry.dissipation(self, pos, f, t)
+        """Power dissipated in both fluids [force velocity]: ``(F, T) . mu . (F, T)`` and the slip terms with the
+        fluid-1 image (the work of the spheres on the fluids): ``(E_fs + lam E_wall)/(1 + lam)`` of the slip parts of
+        :meth:`FreeSurface.dissipation` and :meth:`Wall.dissipation`."""
+        pos, f, t, modes = self._config(positions, forces, torques, modes)
+        total = Geometry.dissipation(self, pos, f, t) if (f is not None or t is not None) else 0.0
+        if modes is not None:  # one-body and direct terms are common, the image term is the weighted sum
+            total += sum(a * g.dissipation(pos, modes=modes) for a, g in self._parts)
+        return total
 
 
 def _concat_modes(a: SlipModes, b: SlipModes) -> SlipModes:

@@ -457,6 +457,13 @@ def image_flow(points, source, kind, tensor, b, eta, boundary="wall"):
     return _image1(x, y, kind, t, b, eta, lam, 0)[0]
 
 
+def image_gradient(points, source, kind, tensor, b, eta, boundary="wall"):
+    """``d u_img_a/d x_b`` (P, 3, 3) of :func:`image_flow`, closed form."""
+    lam = _parse_boundary(boundary)
+    x, y, t = _prep(points, source, kind, tensor)
+    return _image1(x, y, kind, t, b, eta, lam, 1)[1]
+
+
 def image_pressure(points, source, kind, tensor, b, eta, boundary="wall"):
     """Image part (P,) of the fluid-1 pressure, ``(pbar + lam q)/(1 + lam)``."""
     lam = _parse_boundary(boundary)
@@ -496,6 +503,32 @@ def interface_pressure(points, source, kind, tensor, b, eta, lam):
     """Total pressure (P,): ``p0 + (pbar + lam q)/(1 + lam)`` in fluid 1,
     ``(2 lam/(1 + lam)) [2 eta d_z u0_z - z d_z p0]`` in fluid 2 (viscosity ``lam eta``)."""
     return _interface(points, source, kind, tensor, b, eta, lam, 0)[2]
+
+
+def image_faxen_strain(receiver, source, kind, tensor, b, eta, boundary="wall", step: float = 2e-3):
+    """``(1 + b^2 lap/10) e_img`` (P, 3, 3) at the receivers: the strain rate of the IMAGE flow of a source sphere
+    averaged over the receiver's ball (the volume mean of a biharmonic field), the Faxen law of the stresslet.
+
+    ``= sym grad u_img + (b^2/(10 eta)) grad grad q_img`` (``eta lap u_img = grad q_img``); the closed-form
+    ``grad q_img`` is differentiated by the fourth-order central difference of step ``step * b`` (error
+    ``~ (step b/d)^4`` of the Laplacian term, d >= 2b the distance to the image singularity; measured 1e-11 of the
+    whole against the exact mirror system of the free surface). Same arguments as :func:`image_propulsion`."""
+    lam = _parse_boundary(boundary)
+    R = np.atleast_2d(np.asarray(receiver, float))
+    y = np.asarray(source, float)
+    t = _check_kind_tensor(kind, tensor)
+    gu = _image1(R, y, kind, t, b, eta, lam, 1)[1]
+    out = 0.5 * (gu + np.swapaxes(gu, -1, -2))
+    d = float(step) * b
+    hess = np.zeros(out.shape)
+    def gq(shift):
+        return _image1(R + shift, y, kind, t, b, eta, lam, 1)[3]
+
+    for c in range(3):
+        dx = np.zeros(3)
+        dx[c] = d
+        hess[..., :, c] = (8 * (gq(dx) - gq(-dx)) - (gq(2 * dx) - gq(-2 * dx))) / (12 * d)
+    return out + (b**2 / (20 * eta)) * (hess + np.swapaxes(hess, -1, -2))
 
 
 # -------------------------------------------------------------------------------------- propulsion

@@ -245,3 +245,82 @@ def test_bad_viscosity_ratio_is_refused():
     for bad in (-0.1, np.nan, "x", None):
         with pytest.raises(ValueError, match="viscosity_ratio"):
             particles.FluidInterface(B, ETA, bad)
+
+
+# ------------------------------------------------------------------------------------------------ dissipation
+def _swimmers(seed=0):
+    rng = np.random.default_rng(seed)
+    pos = np.array([[0.0, 0.0, 1.2], [2.1, 0.3, 1.6], [0.4, 2.2, 2.5]]) * B
+    p = rng.normal(size=(3, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    return pos, SlipModes.uniaxial(p, V2s=1.0, V3t=0.5, V3s=0.3, V4a=-0.2), rng.normal(size=(3, 3))
+
+
+def test_slip_dissipation_through_the_image_strain_is_the_mirror_system_for_a_free_surface():
+    """The image-strain form of the slip dissipation (used for the wall) on the free surface's mirror image equals
+    half the dissipation of the exact mirror system (an independent route: Unbounded's pair term with each
+    sphere's mirror), to round-off; the force part adds (F . mu . F with the free surface's mobility)."""
+    from particles.plane import Wall
+
+    fs = FreeSurface(B, ETA)
+    pos, modes, forces = _swimmers()
+    assert Wall._slip_dissipation(fs, pos, modes, "free_surface") == pytest.approx(
+        fs.dissipation(pos, modes=modes), rel=1e-11)
+    V, _ = fs.rigid_body_motion(pos, forces=forces)
+    assert fs.dissipation(pos, forces=forces, modes=modes) == pytest.approx(
+        fs.dissipation(pos, modes=modes) + float(np.sum(forces * V)), rel=1e-12)
+
+
+def test_image_faxen_strain_is_the_ball_average_of_the_image_strain():
+    """(1 + b^2 lap/10) e^img (closed-form gradient + differentiated image pressure) against an independent volume
+    quadrature of the image flow's strain over the receiver's ball (Gauss-Legendre in r x the sphere rule): the
+    mean of a biharmonic field; wall and interface, the source's own image (i = j) and a neighbour's."""
+    from particles.greens import reflection as rf
+    from particles.quadrature import sphere_quadrature
+
+    e2 = SlipModes.uniaxial(np.array([[0.3, -0.5, 0.8]]) / np.linalg.norm([0.3, -0.5, 0.8]), V2s=1.0).full("2s")[0]
+    nodes, w = sphere_quadrature(14)
+    x, wr = np.polynomial.legendre.leggauss(10)
+    r = 0.5 * B * (x + 1)
+    wr = 0.5 * B * wr * r**2
+    for spec in ("wall", ("interface", 0.7)):
+        for rec, src in ((np.array([0.0, 0.0, 1.3]) * B, np.array([0.0, 0.0, 1.3]) * B),
+                         (np.array([0.2, 0.1, 1.4]) * B, np.array([2.3, -0.4, 2.0]) * B)):
+            pts = (rec + r[:, None, None] * nodes[None, :, :]).reshape(-1, 3)
+            g = rf.image_gradient(pts, src, "2s", e2, B, ETA, spec)
+            strain = 0.5 * (g + np.swapaxes(g, -1, -2))
+            mean = np.einsum("k,q,kqab->ab", wr, w, strain.reshape(len(r), len(w), 3, 3)) * 3 / (4 * np.pi * B**3)
+            got = rf.image_faxen_strain(rec, src, "2s", e2, B, ETA, spec)[0]
+            assert np.allclose(got, mean, rtol=1e-9, atol=1e-11 * np.abs(mean).max()), (spec, got, mean)
+
+
+def test_wall_slip_dissipation_reciprocity_limits_and_interface():
+    """Wall: the image pair term is symmetric (Lorentz reciprocity, V_1 : e^img_2(R_1) = V_2 : e^img_1(R_2)); far from
+    the boundary a lone stresslet parallel to it dissipates C/h^3 more than in bulk: free surface C = 25/216
+    (b = 1, eta = 1/(6 pi), V2s = 1; by hand: the mirror stresslet's strain at 2h, -(15/2) b^2 E_zz^2/(2h)^3, E_zz =
+    -1/3, times -(20/3) pi eta b^2), wall C = 0.40503 at h = 80 b (measured, 3.5 times the free surface's); the
+    interface is (fs + lam wall)/(1 + lam) and reaches both."""
+    from particles.greens.reflection import image_faxen_strain
+
+    wall = particles.Wall(B, ETA)
+    pos, modes, forces = _swimmers(1)
+    e = modes.full("2s")
+    a = np.sum(e[0] * image_faxen_strain(pos[0], pos[1], "2s", e[1], B, ETA)[0])
+    c = np.sum(e[1] * image_faxen_strain(pos[1], pos[0], "2s", e[0], B, ETA)[0])
+    assert a == pytest.approx(c, rel=1e-10) and abs(a) > 1e-3 * np.sum(e * e)
+    b1, eta1 = 1.0, 1 / (6 * np.pi)
+    one = SlipModes.uniaxial(np.array([[1.0, 0.0, 0.0]]), V2s=1.0)
+    excess = {}
+    for name, geo in (("wall", particles.Wall(b1, eta1)), ("free_surface", FreeSurface(b1, eta1))):
+        bulk = particles.Unbounded(b1, eta1).dissipation(np.array([[0.0, 0, 80.0]]), modes=one)
+        excess[name] = (geo.dissipation(np.array([[0.0, 0, 80.0]]), modes=one) - bulk) * 80.0**3
+    assert excess["free_surface"] == pytest.approx(25 / 216, rel=1e-3)  # O((b/h)^2) corrections at h = 80 b
+    assert excess["wall"] > 3 * excess["free_surface"] > 0
+    fs = FreeSurface(B, ETA)
+    for lam, want in ((0.0, fs.dissipation(pos, forces=forces, modes=modes)),
+                      (np.inf, wall.dissipation(pos, forces=forces, modes=modes))):
+        got = particles.FluidInterface(B, ETA, lam).dissipation(pos, forces=forces, modes=modes)
+        assert got == pytest.approx(want, rel=1e-12)
+    mid = particles.FluidInterface(B, ETA, 0.7).dissipation(pos, modes=modes)
+    lo, hi = sorted([fs.dissipation(pos, modes=modes), wall.dissipation(pos, modes=modes)])
+    assert lo < mid < hi
