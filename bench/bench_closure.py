@@ -3,7 +3,9 @@
 * 3D, fixed orientation (closures.pair.FixedOrientationPair, mean field, 2s slip): 64^3 cells;
 * monolayer (closures.pair.MonolayerPair, mean field, 2s + 3t slip, torque): 128 x 128 x 64 (x, y, theta);
 * the same with an orientation-resolved g(r, cos) (angular_order 3: 7 channels, 21 inverse FFTs, pair fields
-  on (x, y, theta)).
+  on (x, y, theta));
+* the monolayer at height h = 2b above a no-slip wall (``Wall(...).monolayer(2.0)``, mean field, no slip), beside
+  the unbounded monolayer in the same run without slip (the issue's target: the wall term within 2x of its floor).
 
 The floor is the cost of the same number of forward and inverse real FFTs on the same padded grid
 (closures.convolution.fft_floor), measured in the same run; the ratio is what the moments, the kernel
@@ -59,9 +61,9 @@ def main():
     lin = ABP2D(fluid, kT=1.0, v0=2.0, fields=fields).make_evolution_rate(state, None)
     t_lin = best(lambda: lin(state.data))
 
-    def monolayer(label, closure, **kw):
-        eq = ABP2D(fluid, kT=1.0, v0=2.0, fields=fields, closure=closure,
-                   slip={"V2s": 1.0, "V3t": 0.5}, supersample=1, **kw)
+    def monolayer(label, closure, geometry=fluid, slip=(("V2s", 1.0), ("V3t", 0.5)), **kw):
+        eq = ABP2D(geometry, kT=1.0, v0=2.0, fields=fields, closure=closure, slip=dict(slip) or None,
+                   supersample=1, **kw)
         t0 = time.perf_counter()
         eq.pair_fields(state.data, grid)
         setup = time.perf_counter() - t0
@@ -80,6 +82,9 @@ def main():
     r = np.linspace(0, 8, 33)
     cos = np.linspace(-1, 1, 9)
     monolayer(", g(r, cos)", Tabulated(r, 1 + 0.5 * np.exp(-r[:, None] / 2) * cos[None, :], cos=cos), angular_order=3)
+    monolayer(", no slip", "mean_field", slip=())
+    monolayer(" above a wall (h = 2b), no slip", "mean_field",
+              geometry=particles.Wall(1.0, 1 / (8 * np.pi)).monolayer(2.0), slip=())
 
 
 if __name__ == "__main__":

@@ -2,8 +2,9 @@
 against the sum of the PyStokes 2.3.2 ``wallBounded`` calls (mobilityTT/TR/RT/RR, propulsionT2s/T3t,
 propulsionR2s/R3t/R3a/R4a: all the wall terms PyStokes has; it has no T3a, T3s, T4a, R3s, so it does less
 work than we do), and against the old numpy image path (``Wall._images(..., compiled=False)``) at small N;
-same machine, same run, same threads. Also compares each PyStokes wall call with the same term of
-Wall.rigid_body_motion (a lone sphere at several heights, pairs, a random cluster): relative differences.
+same machine, same run, same threads, the two timed alternately (best and median of the reps: a slow spell of a
+shared machine hits both). Also compares each PyStokes wall call with the same term of Wall.rigid_body_motion (a
+lone sphere at several heights, pairs, a random cluster): relative differences.
 
 Run:  python bench/bench_wall.py [N ...]      (default 1000 4000; --no-check skips the comparison)
 PyStokes is optional (never a project dependency), e.g. in a separate target:
@@ -137,16 +138,24 @@ def main(sizes, check=True):
         print(f"N={n:5d}  compiled {new * 1e3:9.2f} ms  old numpy images {old * 1e3:9.1f} ms  ratio {old / new:7.1f}x")
     for n in sizes:
         pos, F, T, modes = configuration(n)
-        reps = 10 if n <= 1000 else 3
-        ours, ours_med = best_of(lambda: wall.rigid_body_motion(pos, forces=F, torques=T, modes=modes), reps)
-        line = f"N={n:5d}  smolu {ours * 1e3:9.2f} ms (median {ours_med * 1e3:.2f})"
+        reps = 10 if n <= 1000 else 4
+        ours = lambda: wall.rigid_body_motion(pos, forces=F, torques=T, modes=modes)  # noqa: E731
+        ours()
+        t_ours, t_theirs = [], []
         if pystokes is not None:
             rbm = pystokes.wallBounded.Rbm(radius=B, particles=n, viscosity=ETA)
             inp = pystokes_inputs(pos, F, T, modes)
             pystokes_all(rbm, inp, n)
-            theirs, theirs_med = best_of(lambda: pystokes_all(rbm, inp, n), reps)
-            line += (f"  PyStokes wallBounded {theirs * 1e3:9.2f} ms (median {theirs_med * 1e3:.2f})"
-                     f"  ratio {theirs / ours:5.2f}x")
+        for _ in range(reps):  # interleaved: a slow spell of the machine hits both
+            t_ours.append(best_of(ours, 1)[0])
+            if pystokes is not None:
+                t_theirs.append(best_of(lambda: pystokes_all(rbm, inp, n), 1)[0])
+        a = min(t_ours)
+        line = f"N={n:5d}  smolu {a * 1e3:9.2f} ms (median {np.median(t_ours) * 1e3:.2f}; {a / n**2 * 1e9:.1f} ns/pair)"
+        if pystokes is not None:
+            c = min(t_theirs)
+            line += (f"  PyStokes wallBounded {c * 1e3:9.2f} ms (median {np.median(t_theirs) * 1e3:.2f})"
+                     f"  ratio {c / a:5.2f}x (medians {np.median(t_theirs) / np.median(t_ours):5.2f}x)")
         print(line, flush=True)
     print("load average:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
     if pystokes is not None and check:

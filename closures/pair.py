@@ -334,7 +334,7 @@ class MonolayerPair:
         if c.shape != self.shape + (len(self._phi_theta),):
             raise ValueError(f"c must have the grid shape {self.shape + (len(self._phi_theta),)}, got {c.shape}")
         out = np.empty((len(self._moment_rows),) + self.shape)
-        _theta_moments(np.ascontiguousarray(c), self._moment_rows * self.ht, out)
+        _theta_moments(c, self._moment_rows * self.ht, out)  # strided views (py-pde data) read in place
         return out
 
     def sources(self, c, force=None, torque_density=None, rho=None, harmonics=None):

@@ -1,9 +1,13 @@
-"""Compiled matrix-free image (wall) part of the rigid-body motion next to a no-slip wall (numba, parallel over
-receivers); the direct (unbounded) part is :func:`particles._unbounded_kernels.rigid_body_kernel`.
+"""Compiled matrix-free pair part of the rigid-body motion next to a no-slip wall (numba, parallel over
+receivers): the direct (unbounded) pairs and the images, in one kernel (:func:`pair_kernel`), so that
+:meth:`particles.plane.Wall.rigid_body_motion` makes one parallel pass over the receivers for both.
 
-One O(N^2) pass over every receiver i and every source j, the self pair j = i included (the image of a sphere
-acts on the sphere itself):
+For every receiver i, over every source j (the self pair j = i included for the images: the image of a sphere acts
+on the sphere itself; excluded for the direct terms):
 
+* direct pairs: the far RPY mobilities and the slip flows of :func:`particles._unbounded_kernels.rigid_body_kernel`
+  (the same formulas, in units of b and the trace-free storage below; the one-body terms and the overlap form
+  of close pairs are added by the caller, as :meth:`particles.Unbounded.rigid_body_motion` does);
 * forces and torques: the wall parts of the Rotne-Prager-Blake mobilities, the closed forms of
   :mod:`particles.greens.wall` (``image_tt``, ``image_rt``, ``image_tr = image_rt(y, x)^T``, ``image_rr``) written
   out as scalar code;
@@ -18,11 +22,20 @@ acts on the sphere itself):
       (G_ab = d_b U_a; the terms z M H_z M and z^2 M HP M of grad w are symmetric and drop out of the curl).
 
   Only 21 numbers of the free flow enter (``U``, ``G``, ``grad P``, ``d_z grad P``, ``d_z grad U_z``; pressures
-  divided by eta), in 12 combinations independent of the receiver height (:func:`_free_quantities`); they are
-  summed over the sources first and combined with the receiver height once per receiver. Their closed forms are generated with sympy by :func:`_generate` (the free flows written through
-  contracted tensors ``E.d``, ``E:dd``, ``S.d``, ``S:dd``, ``S:ddd`` whose derivatives are known, then common
-  subexpressions) and pasted between the GENERATED markers below; ``python -m particles._wall_kernels`` rewrites
-  that block and its self-only twin (``tests/particles/test_wall_kernels.py`` checks that both are up to date, slow).
+  divided by eta), in 12 combinations independent of the receiver height (:func:`_free_quantities`), combined
+  with the receiver height per pair into V and b Omega (:func:`_pair_outputs`: six running sums instead of twelve,
+  fewer live registers in the long loop body). Their closed forms are generated with sympy by :func:`_generate`
+  (the free flows written through contracted tensors ``E.d``, ``E:dd``, ``S.d``, ``S:dd``, ``S:ddd`` whose
+  derivatives are known, b = 1, then common subexpressions) and pasted between the GENERATED markers below;
+  ``python -m particles._wall_kernels`` rewrites that block and its self-only twin
+  (``tests/particles/test_wall_kernels.py`` checks that both are up to date, slow).
+
+Units: the kernel works in units of the radius (positions / b, forces / (8 pi eta b), torques / (8 pi eta b^2), the
+slip velocities as they are), so no power of b is left in the loops; :func:`pair_motion` scales in and out.
+Per receiver the kernel first computes the inverse distances to every source (direct and image; a short loop
+of square roots), then makes one pass over the sources for the forces and torques and one for the slip modes
+(direct and image each). Flags select the terms, as flat ``if`` statements in the loops on purpose (see
+:func:`pair_kernel`).
 
 Lone spheres (:meth:`particles.plane.Wall.self_propulsion`): :func:`self_image_motion` evaluates only the j = i
 term of the modes for every i (the same generated formulas at ``d = (0, 0, -2 z_i)``), parallel over i, O(N).
@@ -36,6 +49,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import prange
 
@@ -47,6 +61,8 @@ KERNEL_MODES = ("2s", "3t", "3a", "3s", "4a")
 COMPILED_MODES = KERNEL_MODES
 _STF2 = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2))
 _STF3 = ((0, 0, 0), (0, 0, 1), (0, 0, 2), (0, 1, 1), (0, 1, 2), (1, 1, 1), (1, 1, 2))
+#: receivers per chunk of the dynamic schedule of :func:`pair_kernel`
+_CHUNK = 8
 _NCOMP = {"2s": 5, "3t": 3, "3a": 5, "3s": 7, "4a": 7}
 
 
@@ -69,7 +85,11 @@ def mode_arrays(modes, which=KERNEL_MODES):
 def pair_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, vel, omg):
     """Add to vel, omg (3, N) the direct pair terms (j != i, far RPY and slip flows, as
     :func:`particles._unbounded_kernels.rigid_body_kernel`) and the image terms (every j, self included) of
-    every source, in one pass over the pairs; all in units of the radius (b = 1).
+    every source, parallel over the receivers i, all in units of the radius (b = 1). Per receiver: the inverse
+    distances to every source (direct and image) first, then one pass over the sources for the forces and torques
+    (direct and image) and one for the slip modes (direct and image, one long loop body); each flag guards one
+    term (flat ``if``s in the source loops: nested conditions or ``or`` there keep LLVM from vectorising the loop
+    in its first optimisation, which is the code a process that compiled the kernel runs, unlike the cached copy).
 
     pos (3, N) / b with heights > 0; force (3, N) / (8 pi eta b), torque (3, N) / (8 pi eta b^2); modes as
     :func:`mode_arrays` (velocities, unscaled); flags int (14,): ``[F, T, 2s, 3t, 3a, 3s, 4a]`` for the direct
@@ -79,6 +99,7 @@ def pair_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, vel, omg):
     df, dt, d2s, d3t, d3a, d3s, d4a = flags[0], flags[1], flags[2], flags[3], flags[4], flags[5], flags[6]
     hf, ht, h2s, h3t, h3a, h3s, h4a = flags[7], flags[8], flags[9], flags[10], flags[11], flags[12], flags[13]
     hd = df + dt + d2s + d3t + d3a + d3s + d4a
+    hm = h2s + h3t + h3a + h3s + h4a
     for i in prange(n):
         xi, yi, zi = pos[0, i], pos[1, i], pos[2, i]
         z = zi
@@ -99,107 +120,39 @@ def pair_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, vel, omg):
                 d3 = zi - pos[2, j]
                 r2 = d1 * d1 + d2 * d2 + d3 * d3
                 sd[j] = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
-        for j in range(n):
+        else:
+            sd[:] = 0.0
+        for j in range(n if df + dt + hf + ht else 0):  # forces and torques: direct pairs and images
             d1 = xi - pos[0, j]
             d2 = yi - pos[1, j]
             zj = pos[2, j]
-            if hd:  # ---- direct pairs (x = x_i - x_j; zero for j = i through idr = 0)
-                dz = zi - zj
-                idr = sd[j]
-                idr2 = idr * idr
-                idr3 = idr2 * idr
-                idr5 = idr3 * idr2
-                idr7 = idr5 * idr2
-                if df:  # RPY F^0_i F^0_j G and the rotlet of a Stokeslet
-                    fx, fy, fz = force[0, j], force[1, j], force[2, j]
-                    xf = d1 * fx + d2 * fy + dz * fz
-                    a = idr + (2.0 / 3.0) * idr3
-                    c = (idr3 - 2.0 * idr5) * xf
-                    vx += a * fx + c * d1
-                    vy += a * fy + c * d2
-                    vz += a * fz + c * dz
-                    wx += idr3 * (fy * dz - fz * d2)
-                    wy += idr3 * (fz * d1 - fx * dz)
-                    wz += idr3 * (fx * d2 - fy * d1)
-                if dt:
-                    tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
-                    vx += idr3 * (ty * dz - tz * d2)
-                    vy += idr3 * (tz * d1 - tx * dz)
-                    vz += idr3 * (tx * d2 - ty * d1)
-                    xt = 1.5 * (d1 * tx + d2 * ty + dz * tz) * idr5
-                    wx += xt * d1 - 0.5 * tx * idr3
-                    wy += xt * d2 - 0.5 * ty * idr3
-                    wz += xt * dz - 0.5 * tz * idr3
-                if d2s:  # E.x, phi = x.E.x/r^5, grad phi; u = (5/2) x phi + (4/3) grad phi, swirl -(5/2) x x E.x/r^5
-                    exx, exy, exz, eyy, eyz = e2s[0, j], e2s[1, j], e2s[2, j], e2s[3, j], e2s[4, j]
-                    ax = exx * d1 + exy * d2 + exz * dz
-                    ay = exy * d1 + eyy * d2 + eyz * dz
-                    az = exz * d1 + eyz * d2 - (exx + eyy) * dz
-                    phi = (ax * d1 + ay * d2 + az * dz) * idr5
-                    p5 = 5.0 * phi * idr2
-                    vx += 2.5 * phi * d1 + (4.0 / 3.0) * (2.0 * ax * idr5 - p5 * d1)
-                    vy += 2.5 * phi * d2 + (4.0 / 3.0) * (2.0 * ay * idr5 - p5 * d2)
-                    vz += 2.5 * phi * dz + (4.0 / 3.0) * (2.0 * az * idr5 - p5 * dz)
-                    q = -2.5 * idr5
-                    wx += q * (d2 * az - dz * ay)
-                    wy += q * (dz * ax - d1 * az)
-                    wz += q * (d1 * ay - d2 * ax)
-                if d3t:
-                    ux, uy, uz = v3t[0, j], v3t[1, j], v3t[2, j]
-                    xv = 3.0 * (d1 * ux + d2 * uy + dz * uz) * idr5
-                    vx += (xv * d1 - ux * idr3) / 45.0
-                    vy += (xv * d2 - uy * idr3) / 45.0
-                    vz += (xv * dz - uz * idr3) / 45.0
-                if d3a:  # swirl -(1/9) x x A.x/r^5; Omega = -(1/18) grad(x.A.x/r^5)
-                    axx, axy, axz, ayy, ayz = a3a[0, j], a3a[1, j], a3a[2, j], a3a[3, j], a3a[4, j]
-                    ax = axx * d1 + axy * d2 + axz * dz
-                    ay = axy * d1 + ayy * d2 + ayz * dz
-                    az = axz * d1 + ayz * d2 - (axx + ayy) * dz
-                    phi = (ax * d1 + ay * d2 + az * dz) * idr5
-                    p5 = 5.0 * phi * idr2
-                    q = -(1.0 / 9.0) * idr5
-                    vx += q * (d2 * az - dz * ay)
-                    vy += q * (dz * ax - d1 * az)
-                    vz += q * (d1 * ay - d2 * ax)
-                    wx -= (2.0 * ax * idr5 - p5 * d1) / 18.0
-                    wy -= (2.0 * ay * idr5 - p5 * d2) / 18.0
-                    wz -= (2.0 * az * idr5 - p5 * dz) / 18.0
-                if d3s or d4a:
-                    xx, xy, xz, yy, yz, zz = d1 * d1, d1 * d2, d1 * dz, d2 * d2, d2 * dz, dz * dz
-                    if d3s:  # S:xx, psi = S:xxx/r^7, grad psi; u = cg grad psi + (7/18) x psi, swirl -(35/48) x x S:xx/r^7
-                        sxxx, sxxy, sxxz, sxyy, sxyz, syyy, syyz = (s3s[0, j], s3s[1, j], s3s[2, j], s3s[3, j],
-                                                                    s3s[4, j], s3s[5, j], s3s[6, j])
-                        sxzz, syzz, szzz = -sxxx - sxyy, -sxxy - syyy, -sxxz - syyz
-                        ax = sxxx * xx + sxyy * yy + sxzz * zz + 2.0 * (sxxy * xy + sxxz * xz + sxyz * yz)
-                        ay = sxxy * xx + syyy * yy + syzz * zz + 2.0 * (sxyy * xy + sxyz * xz + syyz * yz)
-                        az = sxxz * xx + syyz * yy + szzz * zz + 2.0 * (sxyz * xy + sxzz * xz + syzz * yz)
-                        psi = (ax * d1 + ay * d2 + az * dz) * idr7
-                        p7 = 7.0 * psi * idr2
-                        cg = 25.0 / 72.0 - (7.0 / 144.0) * (xx + yy + zz)
-                        cx = (7.0 / 18.0) * psi
-                        vx += cg * (3.0 * ax * idr7 - p7 * d1) + cx * d1
-                        vy += cg * (3.0 * ay * idr7 - p7 * d2) + cx * d2
-                        vz += cg * (3.0 * az * idr7 - p7 * dz) + cx * dz
-                        q = -(35.0 / 48.0) * idr7
-                        wx += q * (d2 * az - dz * ay)
-                        wy += q * (dz * ax - d1 * az)
-                        wz += q * (d1 * ay - d2 * ax)
-                    if d4a:  # swirl -(1/60) x x B:xx/r^7; Omega = -(1/120) grad(B:xxx/r^7)
-                        bxxx, bxxy, bxxz, bxyy, bxyz, byyy, byyz = (b4a[0, j], b4a[1, j], b4a[2, j], b4a[3, j],
-                                                                    b4a[4, j], b4a[5, j], b4a[6, j])
-                        bxzz, byzz, bzzz = -bxxx - bxyy, -bxxy - byyy, -bxxz - byyz
-                        ax = bxxx * xx + bxyy * yy + bxzz * zz + 2.0 * (bxxy * xy + bxxz * xz + bxyz * yz)
-                        ay = bxxy * xx + byyy * yy + byzz * zz + 2.0 * (bxyy * xy + bxyz * xz + byyz * yz)
-                        az = bxxz * xx + byyz * yy + bzzz * zz + 2.0 * (bxyz * xy + bxzz * xz + byzz * yz)
-                        psi = (ax * d1 + ay * d2 + az * dz) * idr7
-                        p7 = 7.0 * psi * idr2
-                        q = -(1.0 / 60.0) * idr7
-                        vx += q * (d2 * az - dz * ay)
-                        vy += q * (dz * ax - d1 * az)
-                        vz += q * (d1 * ay - d2 * ax)
-                        wx -= (3.0 * ax * idr7 - p7 * d1) / 120.0
-                        wy -= (3.0 * ay * idr7 - p7 * d2) / 120.0
-                        wz -= (3.0 * az * idr7 - p7 * dz) / 120.0
+            # ---- direct pairs (x = x_i - x_j; zero for j = i through idr = 0)
+            dz = zi - zj
+            idr = sd[j]
+            idr2 = idr * idr
+            idr3 = idr2 * idr
+            idr5 = idr3 * idr2
+            idr7 = idr5 * idr2
+            if df:  # RPY F^0_i F^0_j G and the rotlet of a Stokeslet
+                fx, fy, fz = force[0, j], force[1, j], force[2, j]
+                xf = d1 * fx + d2 * fy + dz * fz
+                a = idr + (2.0 / 3.0) * idr3
+                c = (idr3 - 2.0 * idr5) * xf
+                vx += a * fx + c * d1
+                vy += a * fy + c * d2
+                vz += a * fz + c * dz
+                wx += idr3 * (fy * dz - fz * d2)
+                wy += idr3 * (fz * d1 - fx * dz)
+                wz += idr3 * (fx * d2 - fy * d1)
+            if dt:
+                tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
+                vx += idr3 * (ty * dz - tz * d2)
+                vy += idr3 * (tz * d1 - tx * dz)
+                vz += idr3 * (tx * d2 - ty * d1)
+                xt = 1.5 * (d1 * tx + d2 * ty + dz * tz) * idr5
+                wx += xt * d1 - 0.5 * tx * idr3
+                wy += xt * d2 - 0.5 * ty * idr3
+                wz += xt * dz - 0.5 * tz * idr3
             # ---- images: d = M x_i - x_j = (d1, d2, d3), R = x_i - M x_j = (d1, d2, -d3), ir = 1/|d|
             d3 = -zi - zj
             ir = sc[j]
@@ -211,51 +164,142 @@ def pair_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, vel, omg):
             ir7 = ir6 * ir
             ir8 = ir7 * ir
             ir9 = ir8 * ir
-            if hf or ht:
-                ex, ey, ez = d1 * ir, d2 * ir, -d3 * ir
-                ez2 = ez * ez
-                izz = 1.0 / (zi + zj)
-                if hf:  # Rotne-Prager-Blake wall parts (particles.greens.wall)
-                    hh = zj * izz
-                    fx, fy, fz = force[0, j], force[1, j], force[2, j]
-                    q = hh * (1.0 - hh)
-                    f1 = -(3.0 * (1.0 + 2.0 * q * ez2) * ir + 2.0 * (1.0 - 3.0 * ez2) * ir3
-                           - 2.0 * (1.0 - 5.0 * ez2) * ir5) / 3.0
-                    f2 = -(3.0 * (1.0 - 6.0 * q * ez2) * ir - 6.0 * (1.0 - 5.0 * ez2) * ir3
-                           + 10.0 * (1.0 - 7.0 * ez2) * ir5) / 3.0
-                    f3 = 2.0 * ez * (3.0 * hh * (1.0 - 6.0 * (1.0 - hh) * ez2) * ir - 6.0 * (1.0 - 5.0 * ez2) * ir3
-                                     + 10.0 * (2.0 - 7.0 * ez2) * ir5) / 3.0
-                    f4 = 2.0 * ez * (3.0 * hh * ir - 10.0 * ir5) / 3.0
-                    f5 = -4.0 * (3.0 * hh * hh * ez2 * ir + 3.0 * ez2 * ir3 + (2.0 - 15.0 * ez2) * ir5) / 3.0
-                    ef = ex * fx + ey * fy + ez * fz
-                    c = f2 * ef + f3 * fz
-                    vx += f1 * fx + c * ex
-                    vy += f1 * fy + c * ey
-                    vz += f1 * fz + c * ez + f4 * ef + f5 * fz
-                    g2 = 2.0 * (6.0 * hh * ez2 * ir2 + (1.0 - 10.0 * ez2) * ir4)
-                    g3 = -2.0 * ez * (3.0 * hh * ir2 - 5.0 * ir4)
-                    g4 = -2.0 * ez * (hh * ir2 - ir4)
-                    s = g2 * fz + g3 * ef  # along z x e = (-ey, ex, 0)
-                    wx += ir2 * (ey * fz - ez * fy) + s * ey - g4 * fy
-                    wy += ir2 * (ez * fx - ex * fz) - s * ex + g4 * fx
-                    wz += ir2 * (ex * fy - ey * fx)
-                if ht:  # image_tr(x, y) T = image_rt(y, x)^T T: e' = (-ex, -ey, ez), hh' = x_z/(x_z + y_z)
-                    hp = zi * izz
-                    tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
-                    g2 = 2.0 * (6.0 * hp * ez2 * ir2 + (1.0 - 10.0 * ez2) * ir4)
-                    g3 = -2.0 * ez * (3.0 * hp * ir2 - 5.0 * ir4)
-                    g4 = -2.0 * ez * (hp * ir2 - ir4)
-                    s = ey * tx - ex * ty  # (z x e').T
-                    # -g1 e' x T - g2 z s - g3 e' s - g4 z x T
-                    vx += ir2 * (ey * tz + ez * ty) + g3 * ex * s + g4 * ty
-                    vy += -ir2 * (ez * tx + ex * tz) + g3 * ey * s - g4 * tx
-                    vz += ir2 * (ex * ty - ey * tx) - g2 * s - g3 * ez * s
-                    k1 = (1.0 - 6.0 * ez2) * ir3 / 2.0
-                    et = ex * tx + ey * ty + ez * tz
-                    st = 3.0 * ir3 * (ex * ty - ey * tx)  # (z x e).T, times 3/|R|^3
-                    wx += k1 * tx - 1.5 * ir3 * ex * et - st * ey
-                    wy += k1 * ty - 1.5 * ir3 * ey * et + st * ex
-                    wz += k1 * tz - 1.5 * ir3 * ez * et + 3.0 * ez * ir3 * et
+            ex, ey, ez = d1 * ir, d2 * ir, -d3 * ir
+            ez2 = ez * ez
+            if hf:  # Rotne-Prager-Blake wall parts (particles.greens.wall)
+                hh = zj / (zi + zj)
+                fx, fy, fz = force[0, j], force[1, j], force[2, j]
+                q = hh * (1.0 - hh)
+                f1 = -(3.0 * (1.0 + 2.0 * q * ez2) * ir + 2.0 * (1.0 - 3.0 * ez2) * ir3
+                       - 2.0 * (1.0 - 5.0 * ez2) * ir5) / 3.0
+                f2 = -(3.0 * (1.0 - 6.0 * q * ez2) * ir - 6.0 * (1.0 - 5.0 * ez2) * ir3
+                       + 10.0 * (1.0 - 7.0 * ez2) * ir5) / 3.0
+                f3 = 2.0 * ez * (3.0 * hh * (1.0 - 6.0 * (1.0 - hh) * ez2) * ir - 6.0 * (1.0 - 5.0 * ez2) * ir3
+                                 + 10.0 * (2.0 - 7.0 * ez2) * ir5) / 3.0
+                f4 = 2.0 * ez * (3.0 * hh * ir - 10.0 * ir5) / 3.0
+                f5 = -4.0 * (3.0 * hh * hh * ez2 * ir + 3.0 * ez2 * ir3 + (2.0 - 15.0 * ez2) * ir5) / 3.0
+                ef = ex * fx + ey * fy + ez * fz
+                c = f2 * ef + f3 * fz
+                vx += f1 * fx + c * ex
+                vy += f1 * fy + c * ey
+                vz += f1 * fz + c * ez + f4 * ef + f5 * fz
+                g2 = 2.0 * (6.0 * hh * ez2 * ir2 + (1.0 - 10.0 * ez2) * ir4)
+                g3 = -2.0 * ez * (3.0 * hh * ir2 - 5.0 * ir4)
+                g4 = -2.0 * ez * (hh * ir2 - ir4)
+                s = g2 * fz + g3 * ef  # along z x e = (-ey, ex, 0)
+                wx += ir2 * (ey * fz - ez * fy) + s * ey - g4 * fy
+                wy += ir2 * (ez * fx - ex * fz) - s * ex + g4 * fx
+                wz += ir2 * (ex * fy - ey * fx)
+            if ht:  # image_tr(x, y) T = image_rt(y, x)^T T: e' = (-ex, -ey, ez), hh' = x_z/(x_z + y_z)
+                hp = zi / (zi + zj)
+                tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
+                g2 = 2.0 * (6.0 * hp * ez2 * ir2 + (1.0 - 10.0 * ez2) * ir4)
+                g3 = -2.0 * ez * (3.0 * hp * ir2 - 5.0 * ir4)
+                g4 = -2.0 * ez * (hp * ir2 - ir4)
+                s = ey * tx - ex * ty  # (z x e').T
+                # -g1 e' x T - g2 z s - g3 e' s - g4 z x T
+                vx += ir2 * (ey * tz + ez * ty) + g3 * ex * s + g4 * ty
+                vy += -ir2 * (ez * tx + ex * tz) + g3 * ey * s - g4 * tx
+                vz += ir2 * (ex * ty - ey * tx) - g2 * s - g3 * ez * s
+                k1 = (1.0 - 6.0 * ez2) * ir3 / 2.0
+                et = ex * tx + ey * ty + ez * tz
+                st = 3.0 * ir3 * (ex * ty - ey * tx)  # (z x e).T, times 3/|R|^3
+                wx += k1 * tx - 1.5 * ir3 * ex * et - st * ey
+                wy += k1 * ty - 1.5 * ir3 * ey * et + st * ex
+                wz += k1 * tz - 1.5 * ir3 * ez * et + 3.0 * ez * ir3 * et
+        # slip modes, direct and images: a second pass over the sources (one long loop body)
+        for j in range(n if hm + d2s + d3t + d3a + d3s + d4a else 0):
+            d1 = xi - pos[0, j]
+            d2 = yi - pos[1, j]
+            zj = pos[2, j]
+            # ---- direct pairs of the modes (x = x_i - x_j; zero for j = i through idr = 0)
+            dz = zi - zj
+            idr = sd[j]
+            idr2 = idr * idr
+            idr3 = idr2 * idr
+            idr5 = idr3 * idr2
+            idr7 = idr5 * idr2
+            if d2s:  # E.x, phi = x.E.x/r^5, grad phi; u = (5/2) x phi + (4/3) grad phi, swirl -(5/2) x x E.x/r^5
+                exx, exy, exz, eyy, eyz = e2s[0, j], e2s[1, j], e2s[2, j], e2s[3, j], e2s[4, j]
+                ax = exx * d1 + exy * d2 + exz * dz
+                ay = exy * d1 + eyy * d2 + eyz * dz
+                az = exz * d1 + eyz * d2 - (exx + eyy) * dz
+                phi = (ax * d1 + ay * d2 + az * dz) * idr5
+                p5 = 5.0 * phi * idr2
+                vx += 2.5 * phi * d1 + (4.0 / 3.0) * (2.0 * ax * idr5 - p5 * d1)
+                vy += 2.5 * phi * d2 + (4.0 / 3.0) * (2.0 * ay * idr5 - p5 * d2)
+                vz += 2.5 * phi * dz + (4.0 / 3.0) * (2.0 * az * idr5 - p5 * dz)
+                q = -2.5 * idr5
+                wx += q * (d2 * az - dz * ay)
+                wy += q * (dz * ax - d1 * az)
+                wz += q * (d1 * ay - d2 * ax)
+            if d3t:
+                ux, uy, uz = v3t[0, j], v3t[1, j], v3t[2, j]
+                xv = 3.0 * (d1 * ux + d2 * uy + dz * uz) * idr5
+                vx += (xv * d1 - ux * idr3) / 45.0
+                vy += (xv * d2 - uy * idr3) / 45.0
+                vz += (xv * dz - uz * idr3) / 45.0
+            if d3a:  # swirl -(1/9) x x A.x/r^5; Omega = -(1/18) grad(x.A.x/r^5)
+                axx, axy, axz, ayy, ayz = a3a[0, j], a3a[1, j], a3a[2, j], a3a[3, j], a3a[4, j]
+                ax = axx * d1 + axy * d2 + axz * dz
+                ay = axy * d1 + ayy * d2 + ayz * dz
+                az = axz * d1 + ayz * d2 - (axx + ayy) * dz
+                phi = (ax * d1 + ay * d2 + az * dz) * idr5
+                p5 = 5.0 * phi * idr2
+                q = -(1.0 / 9.0) * idr5
+                vx += q * (d2 * az - dz * ay)
+                vy += q * (dz * ax - d1 * az)
+                vz += q * (d1 * ay - d2 * ax)
+                wx -= (2.0 * ax * idr5 - p5 * d1) / 18.0
+                wy -= (2.0 * ay * idr5 - p5 * d2) / 18.0
+                wz -= (2.0 * az * idr5 - p5 * dz) / 18.0
+            if d3s:  # S:xx, psi = S:xxx/r^7, grad psi; u = cg grad psi + (7/18) x psi, swirl -(35/48) x x S:xx/r^7
+                xx, xy, xz, yy, yz, zz = d1 * d1, d1 * d2, d1 * dz, d2 * d2, d2 * dz, dz * dz
+                sxxx, sxxy, sxxz, sxyy, sxyz, syyy, syyz = (s3s[0, j], s3s[1, j], s3s[2, j], s3s[3, j],
+                                                            s3s[4, j], s3s[5, j], s3s[6, j])
+                sxzz, syzz, szzz = -sxxx - sxyy, -sxxy - syyy, -sxxz - syyz
+                ax = sxxx * xx + sxyy * yy + sxzz * zz + 2.0 * (sxxy * xy + sxxz * xz + sxyz * yz)
+                ay = sxxy * xx + syyy * yy + syzz * zz + 2.0 * (sxyy * xy + sxyz * xz + syyz * yz)
+                az = sxxz * xx + syyz * yy + szzz * zz + 2.0 * (sxyz * xy + sxzz * xz + syzz * yz)
+                psi = (ax * d1 + ay * d2 + az * dz) * idr7
+                p7 = 7.0 * psi * idr2
+                cg = 25.0 / 72.0 - (7.0 / 144.0) * (xx + yy + zz)
+                cx = (7.0 / 18.0) * psi
+                vx += cg * (3.0 * ax * idr7 - p7 * d1) + cx * d1
+                vy += cg * (3.0 * ay * idr7 - p7 * d2) + cx * d2
+                vz += cg * (3.0 * az * idr7 - p7 * dz) + cx * dz
+                q = -(35.0 / 48.0) * idr7
+                wx += q * (d2 * az - dz * ay)
+                wy += q * (dz * ax - d1 * az)
+                wz += q * (d1 * ay - d2 * ax)
+            if d4a:  # swirl -(1/60) x x B:xx/r^7; Omega = -(1/120) grad(B:xxx/r^7)
+                xx, xy, xz, yy, yz, zz = d1 * d1, d1 * d2, d1 * dz, d2 * d2, d2 * dz, dz * dz
+                bxxx, bxxy, bxxz, bxyy, bxyz, byyy, byyz = (b4a[0, j], b4a[1, j], b4a[2, j], b4a[3, j],
+                                                            b4a[4, j], b4a[5, j], b4a[6, j])
+                bxzz, byzz, bzzz = -bxxx - bxyy, -bxxy - byyy, -bxxz - byyz
+                ax = bxxx * xx + bxyy * yy + bxzz * zz + 2.0 * (bxxy * xy + bxxz * xz + bxyz * yz)
+                ay = bxxy * xx + byyy * yy + byzz * zz + 2.0 * (bxyy * xy + bxyz * xz + byyz * yz)
+                az = bxxz * xx + byyz * yy + bzzz * zz + 2.0 * (bxyz * xy + bxzz * xz + byzz * yz)
+                psi = (ax * d1 + ay * d2 + az * dz) * idr7
+                p7 = 7.0 * psi * idr2
+                q = -(1.0 / 60.0) * idr7
+                vx += q * (d2 * az - dz * ay)
+                vy += q * (dz * ax - d1 * az)
+                vz += q * (d1 * ay - d2 * ax)
+                wx -= (3.0 * ax * idr7 - p7 * d1) / 120.0
+                wy -= (3.0 * ay * idr7 - p7 * d2) / 120.0
+                wz -= (3.0 * az * idr7 - p7 * dz) / 120.0
+            # ---- images of the modes
+            d3 = -zi - zj
+            ir = sc[j]
+            ir2 = ir * ir
+            ir3 = ir2 * ir
+            ir4 = ir3 * ir
+            ir5 = ir4 * ir
+            ir6 = ir5 * ir
+            ir7 = ir6 * ir
+            ir8 = ir7 * ir
+            ir9 = ir8 * ir
             # Lorentz images of the modes, V = A + z B + z^2 M Q, b Omega = (-(W_x + 2 z Q_y), W_y + 2 z Q_x, W_z)/2
             # (module docstring, _free_quantities), summed per pair
             # ---- BEGIN GENERATED (python -m particles._wall_kernels) ----
@@ -597,7 +641,13 @@ def pair_motion(pos, force, torque, modes, b, eta, which=KERNEL_MODES, direct=Tr
     p, f, t, arrays, flags = _kernel_inputs(pos, force, torque, modes, float(b), float(eta), direct, which)
     vel, omg = np.zeros((3, n)), np.zeros((3, n))
     if n and np.any(flags):
-        pair_kernel(p, f, t, *arrays, flags, vel, omg)
+        # receivers handed out in small chunks (dynamic scheduling): a core slowed by another process then takes
+        # less of the work instead of holding everyone up at the end (static halves)
+        chunk = numba.set_parallel_chunksize(_CHUNK)
+        try:
+            pair_kernel(p, f, t, *arrays, flags, vel, omg)
+        finally:
+            numba.set_parallel_chunksize(chunk)
     W = omg.T.copy()
     W /= b
     return vel.T.copy(), W
@@ -612,7 +662,7 @@ def image_motion(pos, force, torque, modes, b, eta, which=KERNEL_MODES):
 @jit(parallel=True, fastmath=SAFE_FASTMATH)
 def self_image_kernel(pos, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg):
     """Add to vel, omg (3, N) the image contribution of each sphere's OWN slip modes only (the j = i term of
-    :func:`image_kernel`, the same generated formulas at ``d = M x_i - x_i = (0, 0, -2 z_i)``), parallel over i;
+    :func:`pair_kernel`, the same formulas at ``d = M x_i - x_i = (0, 0, -2 z_i)``), parallel over i;
     lone spheres, so coincident centres are allowed. pos (3, N) with heights > 0; modes and flags (5,) as
     :func:`mode_arrays`."""
     n = pos.shape[1]

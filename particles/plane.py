@@ -472,10 +472,10 @@ class Wall(PlaneBoundary, name="wall"):
         return V, W
 
     def rigid_body_motion(self, positions, forces=None, torques=None, modes=None) -> tuple[np.ndarray, np.ndarray]:
-        """Velocities and angular velocities (N, 3), (N, 3): the unbounded superposition (compiled) plus the images
-        of every sphere's force, torque and slip flows seen by every sphere, itself included (compiled, one
-        O(N^2) pass parallel over receivers that also sums the direct pairs: :func:`particles._wall_kernels.
-        pair_motion`); the one-body terms and the overlap form of close pairs as in :meth:`Unbounded.rigid_body_motion`."""
+        """Velocities and angular velocities (N, 3), (N, 3): the unbounded superposition plus the images of every
+        sphere's force, torque and slip flows seen by every sphere, itself included. The direct pairs and the images
+        are one compiled O(N^2) pass parallel over receivers (:func:`particles._wall_kernels.pair_motion`); the
+        one-body terms and the overlap form of close pairs are added as :meth:`Unbounded.rigid_body_motion` does."""
         from ._wall_kernels import COMPILED_MODES, pair_motion
 
         pos, f, t, modes = self._config(positions, forces, torques, modes)
