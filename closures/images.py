@@ -64,7 +64,6 @@ class ImageConvolution:
         t = self.z0 * np.asarray(_SAMPLES)
         self._t = t
         self._vinv = np.linalg.inv(np.vander(t, 3, increasing=True))  # A = V^-1 K(t)
-        self.n_in = None
         sample = (lambda fn, r: fn(r)) if sample is None else sample
         self.conv = Convolution(lambda r: sample(self._stacked, r), self.shape, self.spacing, workers=workers)
 
@@ -99,7 +98,6 @@ class ImageConvolution:
                                  f"{misfit:.2e}): the half-space convolution would be wrong")
             if out is None:
                 out = np.empty(r.shape[:-1] + a.shape[-2:-1] + (3 * a.shape[-1],))
-                self.n_in = a.shape[-1]
             out[i] = np.concatenate([a[0], a[1], a[2]], axis=-1)
         return out
 

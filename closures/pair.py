@@ -497,17 +497,23 @@ class FixedOrientationPair:
 
         w_fs, w_wall, spec = self._weights
         tt = image_block("tt", ri, rj, self.b, self.eta, w_fs, w_wall)
+        u = None
+        if self.slip:
+            modes = SlipModes.uniaxial(self.p[None, :], **self.slip)
+            u = sum(image_propulsion(_MODE[key], ri, rj, modes.full(_MODE[key])[0], self.b, self.eta, spec,
+                                     MODE_RANK[_MODE[key]])[0] for key in self.slip)
+        return self._columns(tt, tt, u)  # g = 1: the Brownian kernel is the mobility itself
+
+    def _columns(self, tt, brown, slip_u):
+        """The kernel (..., 3, sources) in the layout of :meth:`sources`: ``[tt (3), -kT brown (3; Boltzmann
+        steric only), slip velocity (1; with slip)]``."""
         n_b = 0 if self.divergence_form else 3
         k = np.zeros(tt.shape[:-2] + (3, 3 + n_b + (1 if self.slip else 0)))
         k[..., :, 0:3] = tt
         if n_b:
-            k[..., :, 3:6] = -self.kT * tt
+            k[..., :, 3:6] = -self.kT * brown
         if self.slip:
-            modes = SlipModes.uniaxial(self.p[None, :], **self.slip)
-            for key in self.slip:
-                mode = _MODE[key]
-                k[..., :, -1] += image_propulsion(mode, ri, rj, modes.full(mode)[0], self.b, self.eta, spec,
-                                                  MODE_RANK[mode])[0]
+            k[..., :, -1] = slip_u
         return k
 
     def _kernel(self, r):
@@ -522,16 +528,12 @@ class FixedOrientationPair:
     def _kernel_g(self, r, gval):
         """The kernel (..., 3, sources) for the pair correlation values ``gval`` (...) at the offsets r."""
         tt, brown, _, _, _ = _mobility_blocks(r, self.b, self.eta, gval, self.mu_t, self.mu_r, self.greens)
-        n_b = 0 if self.divergence_form else 3
-        k = np.zeros(r.shape[:-1] + (3, 3 + n_b + (1 if self.slip else 0)))
-        k[..., :, 0:3] = tt
-        if n_b:
-            k[..., :, 3:6] = -self.kT * brown
+        u = None
         if self.slip:
             u, _ = _slip_velocity(r, self.p, self.slip, self.b, self.greens)
             gslip = np.ones(r.shape[:-1]) if self.closure.overlaps else gval
-            k[..., :, -1] = gslip[..., None] * u
-        return k
+            u = gslip[..., None] * u
+        return self._columns(tt, brown, u)
 
     def _fourier(self, k):
         m = self.greens.rpy_fourier(k, self.b, self.eta)

@@ -479,17 +479,8 @@ class Wall(PlaneBoundary, name="wall"):
         from ._wall_kernels import COMPILED_MODES, pair_motion
 
         pos, f, t, modes = self._config(positions, forces, torques, modes)
-        bulk = self._bulk
         V, W = pair_motion(pos, f, t, modes, self.radius, self.viscosity, which=COMPILED_MODES)
-        if f is not None:
-            V += bulk.mu_t * f
-        if t is not None:
-            W += bulk.mu_r * t
-        if modes is not None:
-            V += modes.active_velocity()
-            W += modes.active_angular_velocity(self.radius)
-        if (f is not None or t is not None) and pos.shape[0] > 1:
-            bulk._overlap_correction(pos, f, t, V, W)
+        self._bulk._add_one_body(pos, f, t, modes, V, W)
         rest = () if modes is None else tuple(m for m in ACTIVE_MODES if m not in COMPILED_MODES
                                               and np.any(modes.compact(m)))
         if rest:  # images of modes the kernel leaves out (numpy)

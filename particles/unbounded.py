@@ -166,16 +166,21 @@ class Unbounded(Geometry, name="unbounded"):
         if n > 1 and np.any(flags):
             rigid_body_kernel(np.ascontiguousarray(pos.T), *args, flags, b, eta, vel, omg)
         V, W = vel.T.copy(), omg.T.copy()
+        self._add_one_body(pos, f, t, modes, V, W)
+        return V, W
+
+    def _add_one_body(self, pos, f, t, modes, V, W) -> None:
+        """Add in place the one-body terms ``mu_T F``, ``mu_R T``, ``V^A``, ``Omega^A`` and the overlap form of
+        pairs closer than 2b to pair sums ``V``, ``W`` (N, 3) (also used by :class:`particles.Wall`)."""
         if f is not None:
             V += self.mu_t * f
         if t is not None:
             W += self.mu_r * t
         if modes is not None:
             V += modes.active_velocity()
-            W += modes.active_angular_velocity(b)
-        if (f is not None or t is not None) and n > 1:
+            W += modes.active_angular_velocity(self.radius)
+        if (f is not None or t is not None) and pos.shape[0] > 1:
             self._overlap_correction(pos, f, t, V, W)
-        return V, W
 
     def apply_mobility(self, positions, forces=None, torques=None) -> tuple[np.ndarray, np.ndarray]:
         """``(V, Omega) = mu . (F, T)`` (matrix-free grand mobility, RPY with overlap form)."""

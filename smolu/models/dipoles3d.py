@@ -216,28 +216,21 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
             ax = list(coords)
             ax[a] = lo + h * np.arange(n + 1)
             faces = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1)
-            if nonuniform:  # mu(z) and the image self-propulsion at the faces (class docstring)
-                pts = faces.reshape(-1, 3)
-                mob = self.fluid.self_mobility(pts)[:, a, a].reshape(faces.shape[:-1])
-                u = self.v0 * self.p[a] + mob * self.external_force(faces)[..., a]
-                if self.slip:
-                    modes = SlipModes.uniaxial(np.broadcast_to(self.p, pts.shape), **self.slip)
-                    u = u + self.fluid.self_propulsion(pts, modes)[0][:, a].reshape(faces.shape[:-1])
-                o = np.moveaxis(open_, a, 0)
-                fo = np.zeros((n + 1,) + o.shape[1:], bool)
-                fo[1:-1] = o[1:] & o[:-1]
-                fo = np.moveaxis(fo, 0, a)
-                u0.append(np.where(fo, u, 0.0))
-                dif.append(np.where(fo, self.kT * mob, 0.0))
-                continue
             # a face is open when both its cells are open (boundary faces are walls anyway)
             o = np.moveaxis(open_, a, 0)
             fo = np.zeros((n + 1,) + o.shape[1:], bool)
             fo[1:-1] = o[1:] & o[:-1]
             fo = np.moveaxis(fo, 0, a)
-            u = self.v0 * self.p[a] + self.mu_t * self.external_force(faces)[..., a]
+            mob = self.mu_t  # D_T = kT mu_T in bulk
+            if nonuniform:  # mu(z) and the image self-propulsion at the faces (class docstring)
+                pts = faces.reshape(-1, 3)
+                mob = self.fluid.self_mobility(pts)[:, a, a].reshape(faces.shape[:-1])
+            u = self.v0 * self.p[a] + mob * self.external_force(faces)[..., a]
+            if nonuniform and self.slip:
+                modes = SlipModes.uniaxial(np.broadcast_to(self.p, pts.shape), **self.slip)
+                u = u + self.fluid.self_propulsion(pts, modes)[0][:, a].reshape(faces.shape[:-1])
             u0.append(np.where(fo, u, 0.0))
-            dif.append(np.where(fo, self.D_t, 0.0))
+            dif.append(np.where(fo, self.kT * mob, 0.0))
         self._cache.update(u0=u0, dif=dif, open=open_, face_open=[d > 0 for d in dif],
                            force=np.moveaxis(self.external_force(centres), -1, 0), centres=centres)
         self._cache["pair"] = None  # built on first use (_pair): the one-body operator does not need it
