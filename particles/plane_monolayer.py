@@ -19,7 +19,12 @@ compiled monolayer integrator (:mod:`particles.brownian.monolayer`) take it unch
   of the source at height h seen by the receiver at height h (wall: :mod:`particles.greens.wall` ``image_*``;
   free surface: the mirror sphere's RPY blocks; interface: ``(fs + lam wall)/(1 + lam)``; slip modes:
   :func:`particles.greens.reflection.image_propulsion_faxen`). At x = 0 the mobility kernels are the one-body
-  blocks at height h. There is no Fourier form: a periodic box is refused (``rpy_fourier_monolayer`` missing).
+  blocks at height h. ``rpy_fourier_monolayer(q, b, eta)``: the quasi-2D Fourier form of the in-plane mobility
+  and of Omega_z from in-plane forces (:mod:`particles.greens.plane_fourier`; closed forms, ``e^{-2 h q}``
+  images), for periodic monolayers; next to a wall it keeps the finite mean mobility ``(h - b/3)/eta`` at q = 0
+  (the monolayer drags a Couette flow), elsewhere q = 0 is 0 (zero mean flow);
+  ``image_slip_fourier_monolayer(mode, q, tensor, b)``: the Fourier form of the slip images (the closures add the
+  unbounded part).
 * **inplane** (normal z only), :meth:`PlaneMonolayer.inplane_divergence` (the parent's, unbounded in-plane drift
   plus the image's in-plane divergence) and :meth:`PlaneMonolayer.inplane_pair_divergence` (its pair form).
 * **kernels** (:class:`particles._plane_kernels.PlaneKernels`): compiled ``inplane_mobility(xy, params, out,
@@ -39,6 +44,7 @@ import numpy as np
 
 from . import _validate as _v
 from .geometry import Geometry, InPlane
+from .greens import plane_fourier as _pf
 from .greens import plane_images as _pi
 from .greens import unbounded as _g
 from .greens import wall as _gw
@@ -89,6 +95,31 @@ class MonolayerGreens:
     def mu_rr(self, x, b, eta, regularize: bool = True):
         """``mu^RR_ij`` (..., 3, 3)."""
         return _g.mu_rr(x, b, eta, regularize) + self._image("rr", x, b, eta)
+
+    def rpy_fourier_monolayer(self, q, b, eta, nodes: int = 400):
+        """Quasi-2D Fourier kernels ``(M_TT (..., 2, 2), M_RT,z (..., 2))`` at in-plane wave vectors q (..., 3):
+        :func:`particles.greens.unbounded.rpy_fourier_monolayer` plus the image
+        (:func:`particles.greens.plane_fourier.image_fourier_monolayer`); at q = 0 the mean mobility
+        :func:`particles.greens.plane_fourier.mean_mobility` (wall) or 0."""
+        q = np.asarray(q, float)
+        tt, rt = _g.rpy_fourier_monolayer(q, b, eta, nodes)
+        ti, ri = _pf.image_fourier_monolayer(q, self.height, b, eta, self.w_fs, self.w_wall)
+        tt, rt = tt + ti, rt + ri
+        mean = _pf.mean_mobility(self.height, b, eta, self.w_fs, self.w_wall)
+        if mean is not None:
+            zero = (q[..., :2] ** 2).sum(-1) == 0
+            tt[zero] = mean
+        return tt, rt
+
+    def image_slip_fourier_monolayer(self, mode: str, q, tensor, b):
+        """Image part ``(V (..., 2), Omega_z (...))`` of the in-plane propulsion of a source with the slip tensor
+        ``tensor`` at in-plane wave vectors q (:func:`particles.greens.plane_fourier.image_slip_fourier_monolayer`)."""
+        return _pf.image_slip_fourier_monolayer(mode, q, tensor, self.height, b, self.w_fs, self.w_wall)
+
+    @property
+    def mean_flow(self) -> bool:
+        """True if the periodic kernel has a finite q = 0 value (a wall takes up the net force)."""
+        return not self.w_fs
 
     def _mode_image(self, mode, x, tensor, b):
         x = np.asarray(x, float)
