@@ -98,6 +98,20 @@ def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta
 
     flags: int array [has_F, has_T, has_2s, has_3t, has_3a, has_3s, has_4a].
     """
+    for i in prange(pos.shape[1]):
+        _rigid_body_row(i, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg)
+
+
+@jit(fastmath=SAFE_FASTMATH)
+def rigid_body_serial(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg):
+    """:func:`rigid_body_kernel` on one thread (a few spheres: no thread launch per call)."""
+    for i in range(pos.shape[1]):
+        _rigid_body_row(i, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg)
+
+
+@jit(inline="always", fastmath=SAFE_FASTMATH)
+def _rigid_body_row(i, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg):
+    """The pair sums of :func:`rigid_body_kernel` for receiver i."""
     n = pos.shape[1]
     c8 = 1.0 / (8.0 * math.pi * eta)
     c16 = 1.0 / (16.0 * math.pi * eta)
@@ -106,89 +120,141 @@ def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta
     b4 = b2 * b2
     b5 = b4 * b
     hf, ht, h2s, h3t, h3a, h3s, h4a = flags[0], flags[1], flags[2], flags[3], flags[4], flags[5], flags[6]
-    for i in prange(n):
-        xi, yi, zi = pos[0, i], pos[1, i], pos[2, i]
-        vx = vy = vz = 0.0
-        wx = wy = wz = 0.0
-        for j in range(n):
-            dx = xi - pos[0, j]
-            dy = yi - pos[1, j]
-            dz = zi - pos[2, j]
-            r2 = dx * dx + dy * dy + dz * dz
-            idr, idr2, idr3, idr5, idr7 = _inverse_powers(r2)
-            if hf:  # RPY F^0_i F^0_j G and rotlet of a Stokeslet
-                fx, fy, fz = force[0, j], force[1, j], force[2, j]
-                xf = dx * fx + dy * fy + dz * fz
-                a = c8 * (idr + (2.0 / 3.0) * b2 * idr3)
-                c = c8 * (idr3 - 2.0 * b2 * idr5) * xf
-                vx += a * fx + c * dx
-                vy += a * fy + c * dy
-                vz += a * fz + c * dz
-                cx, cy, cz = _cross(fx, fy, fz, dx, dy, dz)
-                wx += c8 * idr3 * cx
-                wy += c8 * idr3 * cy
-                wz += c8 * idr3 * cz
-            if ht:
-                tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
-                cx, cy, cz = _cross(tx, ty, tz, dx, dy, dz)
-                vx += c8 * idr3 * cx
-                vy += c8 * idr3 * cy
-                vz += c8 * idr3 * cz
-                xt = 3.0 * (dx * tx + dy * ty + dz * tz) * idr5
-                wx += c16 * (xt * dx - tx * idr3)
-                wy += c16 * (xt * dy - ty * idr3)
-                wz += c16 * (xt * dz - tz * idr3)
-            if h2s:
-                ex, ey, ez, phi, gx, gy, gz = _phi2(e2s, j, dx, dy, dz, idr2, idr5)
-                p1 = 2.5 * b2 * phi
-                p2 = (4.0 / 3.0) * b4
-                vx += p1 * dx + p2 * gx
-                vy += p1 * dy + p2 * gy
-                vz += p1 * dz + p2 * gz
-                ux, uy, uz = _swirl(ex, ey, ez, dx, dy, dz, -2.5 * b2 * idr5)
-                wx += ux
-                wy += uy
-                wz += uz
-            if h3t:
-                ux, uy, uz = _flow_3t(v3t, j, dx, dy, dz, idr3, idr5, b3)
-                vx += ux
-                vy += uy
-                vz += uz
-            if h3a:
-                ax_, ay_, az_, phi, gx, gy, gz = _phi2(a3a, j, dx, dy, dz, idr2, idr5)
-                ux, uy, uz = _swirl(ax_, ay_, az_, dx, dy, dz, -(b3 / 9.0) * idr5)
-                vx += ux
-                vy += uy
-                vz += uz
-                wx -= (b3 / 18.0) * gx
-                wy -= (b3 / 18.0) * gy
-                wz -= (b3 / 18.0) * gz
-            if h3s:
-                sx, sy, sz, psi, gx, gy, gz = _psi3(s3s, j, dx, dy, dz, idr2, idr7)
-                cg = (25.0 / 72.0) * b5 - (7.0 / 144.0) * b3 * r2
-                cx = (7.0 / 18.0) * b3 * psi
-                vx += cg * gx + cx * dx
-                vy += cg * gy + cx * dy
-                vz += cg * gz + cx * dz
-                ux, uy, uz = _swirl(sx, sy, sz, dx, dy, dz, -(35.0 / 48.0) * b3 * idr7)
-                wx += ux
-                wy += uy
-                wz += uz
-            if h4a:
-                sx, sy, sz, psi, gx, gy, gz = _psi3(b4a, j, dx, dy, dz, idr2, idr7)
-                ux, uy, uz = _swirl(sx, sy, sz, dx, dy, dz, -(b4 / 60.0) * idr7)
-                vx += ux
-                vy += uy
-                vz += uz
-                wx -= (b4 / 120.0) * gx
-                wy -= (b4 / 120.0) * gy
-                wz -= (b4 / 120.0) * gz
-        vel[0, i] += vx
-        vel[1, i] += vy
-        vel[2, i] += vz
-        omg[0, i] += wx
-        omg[1, i] += wy
-        omg[2, i] += wz
+    xi, yi, zi = pos[0, i], pos[1, i], pos[2, i]
+    vx = vy = vz = 0.0
+    wx = wy = wz = 0.0
+    for j in range(n):
+        dx = xi - pos[0, j]
+        dy = yi - pos[1, j]
+        dz = zi - pos[2, j]
+        r2 = dx * dx + dy * dy + dz * dz
+        idr, idr2, idr3, idr5, idr7 = _inverse_powers(r2)
+        if hf:  # RPY F^0_i F^0_j G and rotlet of a Stokeslet
+            fx, fy, fz = force[0, j], force[1, j], force[2, j]
+            xf = dx * fx + dy * fy + dz * fz
+            a = c8 * (idr + (2.0 / 3.0) * b2 * idr3)
+            c = c8 * (idr3 - 2.0 * b2 * idr5) * xf
+            vx += a * fx + c * dx
+            vy += a * fy + c * dy
+            vz += a * fz + c * dz
+            cx, cy, cz = _cross(fx, fy, fz, dx, dy, dz)
+            wx += c8 * idr3 * cx
+            wy += c8 * idr3 * cy
+            wz += c8 * idr3 * cz
+        if ht:
+            tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
+            cx, cy, cz = _cross(tx, ty, tz, dx, dy, dz)
+            vx += c8 * idr3 * cx
+            vy += c8 * idr3 * cy
+            vz += c8 * idr3 * cz
+            xt = 3.0 * (dx * tx + dy * ty + dz * tz) * idr5
+            wx += c16 * (xt * dx - tx * idr3)
+            wy += c16 * (xt * dy - ty * idr3)
+            wz += c16 * (xt * dz - tz * idr3)
+        if h2s:
+            ex, ey, ez, phi, gx, gy, gz = _phi2(e2s, j, dx, dy, dz, idr2, idr5)
+            p1 = 2.5 * b2 * phi
+            p2 = (4.0 / 3.0) * b4
+            vx += p1 * dx + p2 * gx
+            vy += p1 * dy + p2 * gy
+            vz += p1 * dz + p2 * gz
+            ux, uy, uz = _swirl(ex, ey, ez, dx, dy, dz, -2.5 * b2 * idr5)
+            wx += ux
+            wy += uy
+            wz += uz
+        if h3t:
+            ux, uy, uz = _flow_3t(v3t, j, dx, dy, dz, idr3, idr5, b3)
+            vx += ux
+            vy += uy
+            vz += uz
+        if h3a:
+            ax_, ay_, az_, phi, gx, gy, gz = _phi2(a3a, j, dx, dy, dz, idr2, idr5)
+            ux, uy, uz = _swirl(ax_, ay_, az_, dx, dy, dz, -(b3 / 9.0) * idr5)
+            vx += ux
+            vy += uy
+            vz += uz
+            wx -= (b3 / 18.0) * gx
+            wy -= (b3 / 18.0) * gy
+            wz -= (b3 / 18.0) * gz
+        if h3s:
+            sx, sy, sz, psi, gx, gy, gz = _psi3(s3s, j, dx, dy, dz, idr2, idr7)
+            cg = (25.0 / 72.0) * b5 - (7.0 / 144.0) * b3 * r2
+            cx = (7.0 / 18.0) * b3 * psi
+            vx += cg * gx + cx * dx
+            vy += cg * gy + cx * dy
+            vz += cg * gz + cx * dz
+            ux, uy, uz = _swirl(sx, sy, sz, dx, dy, dz, -(35.0 / 48.0) * b3 * idr7)
+            wx += ux
+            wy += uy
+            wz += uz
+        if h4a:
+            sx, sy, sz, psi, gx, gy, gz = _psi3(b4a, j, dx, dy, dz, idr2, idr7)
+            ux, uy, uz = _swirl(sx, sy, sz, dx, dy, dz, -(b4 / 60.0) * idr7)
+            vx += ux
+            vy += uy
+            vz += uz
+            wx -= (b4 / 120.0) * gx
+            wy -= (b4 / 120.0) * gy
+            wz -= (b4 / 120.0) * gz
+    vel[0, i] += vx
+    vel[1, i] += vy
+    vel[2, i] += vz
+    omg[0, i] += wx
+    omg[1, i] += wy
+    omg[2, i] += wz
+
+
+@jit(fastmath=SAFE_FASTMATH)
+def uniaxial_motion(pos, ori, force, torque, amps, flags, b, eta, mu_t, mu_r, vel, omg):
+    """Rigid-body motion of N spheres with uniaxial slip about their orientations, in one compiled call (the
+    deterministic trap lattices' right-hand side): the mode tensors ``V2s Y2(p)``, ``V3t p``, ``V3a Y2(p)``,
+    ``V3s Y3(p)``, ``V4a Y3(p)`` (``Y2 = pp - I/3``, ``Y3 = ppp - (p I + ...)/5``, :meth:`particles.SlipModes.uniaxial`)
+    in the storage of :func:`rigid_body_kernel`, its pair sums, then the one-body terms ``mu_t F + vs p`` and
+    ``mu_r T + ws p``. pos, ori (unit), force, torque: (3, N); amps (N, 7) = [vs, ws, V2s, V3t, V3a, V3s, V4a];
+    flags as :func:`rigid_body_kernel`; vel, omg (3, N) overwritten. Returns False (vel, omg unset) if a pair is
+    closer than 2b (the caller then needs the overlap form)."""
+    n = pos.shape[1]
+    lim = 4.0 * b * b
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = pos[0, i] - pos[0, j]
+            dy = pos[1, i] - pos[1, j]
+            dz = pos[2, i] - pos[2, j]
+            if dx * dx + dy * dy + dz * dz < lim:
+                return False
+    e2s = np.zeros((6, n))
+    v3t = np.zeros((3, n))
+    a3a = np.zeros((6, n))
+    s3s = np.zeros((10, n))
+    b4a = np.zeros((10, n))
+    y2 = np.empty(6)
+    y3 = np.empty(10)
+    for j in range(n):
+        p0, p1, p2 = ori[0, j], ori[1, j], ori[2, j]
+        p = (p0, p1, p2)
+        for c, (a, bb) in enumerate(((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+            y2[c] = p[a] * p[bb] - (1.0 / 3.0 if a == bb else 0.0)
+        for c, (a, bb, cc) in enumerate(((0, 0, 0), (0, 0, 1), (0, 0, 2), (0, 1, 1), (0, 1, 2), (0, 2, 2),
+                                          (1, 1, 1), (1, 1, 2), (1, 2, 2), (2, 2, 2))):
+            tr = (p[a] if bb == cc else 0.0) + (p[bb] if a == cc else 0.0) + (p[cc] if a == bb else 0.0)
+            y3[c] = p[a] * p[bb] * p[cc] - 0.2 * tr
+        for c in range(6):
+            e2s[c, j] = amps[j, 2] * y2[c]
+            a3a[c, j] = amps[j, 4] * y2[c]
+        for c in range(3):
+            v3t[c, j] = amps[j, 3] * p[c]
+        for c in range(10):
+            s3s[c, j] = amps[j, 5] * y3[c]
+            b4a[c, j] = amps[j, 6] * y3[c]
+    vel[:] = 0.0
+    omg[:] = 0.0
+    if n > 1:
+        rigid_body_serial(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg)
+    for j in range(n):
+        for c in range(3):
+            vel[c, j] += mu_t * force[c, j] + amps[j, 0] * ori[c, j]
+            omg[c, j] += mu_r * torque[c, j] + amps[j, 1] * ori[c, j]
+    return True
 
 
 @jit(parallel=True, fastmath=SAFE_FASTMATH)

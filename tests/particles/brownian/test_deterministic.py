@@ -40,3 +40,94 @@ def test_collinear_traps_facing_along_the_line_reach_a_stationary_state():
     assert np.all(np.abs(offset - r_star) > 1e-3 * r_star)  # hydrodynamic interactions shift the rest point
     with pytest.raises(ValueError, match="orientations must have shape"):
         integrate_deterministic(FLUID, np.zeros((2, 3)), np.zeros((1, 3)), (0, 1))
+
+
+SLIP_ALL = dict(V2s=0.3, V3t=0.5, V3a=0.2, V3s=0.1, V4a=0.05)
+
+
+def _square_3x3(k=2.0, vs=1.0, spacing=8.0):
+    traps = F.HarmonicTraps.square(k, 3, 3, spacing=spacing)
+    r_star = 6 * np.pi * FLUID.viscosity * FLUID.radius * vs / k
+    p0 = np.tile([1.0, 0.0, 0.0], (9, 1))  # the paper's initial state: at rest without hydrodynamics
+    return traps, traps.centres + r_star * p0, p0
+
+
+def test_compiled_right_hand_side_is_rigid_body_motion():
+    """The compiled right-hand side (unbounded fluid) equals rigid_body_motion with every mode, forces and torques
+    to round-off; a pair closer than 2b takes the overlap form of rigid_body_motion."""
+    from particles.brownian.deterministic import _compiled_rhs
+    from particles.brownian.integrators import _field_evaluator
+
+    rng = np.random.default_rng(3)
+    fields = F.HarmonicTraps.square(2.0, 3, 3, spacing=8.0) + F.ConstantTorque([0.1, -0.2, 0.3]) + F.Gravity(0.4)
+    slip = dict(SLIP_ALL, vs=1.0, ws=0.2)
+    rhs = _compiled_rhs(FLUID, 9, slip, _field_evaluator(fields))
+
+    def reference(y):
+        pos, p = y[:27].reshape(9, 3), y[27:].reshape(9, 3)
+        p = p / np.linalg.norm(p, axis=1, keepdims=True)
+        V, W = FLUID.rigid_body_motion(pos, *fields.forces_torques(pos, p),
+                                       modes=particles.SlipModes.uniaxial(p, radius=1.0, **slip))
+        return np.concatenate([V.ravel(), np.cross(W, p).ravel()])
+
+    rhs.fallback = lambda t, y: reference(y)
+    traps, pos0, _ = _square_3x3()
+    for trial in range(3):
+        pos = pos0 + 0.5 * rng.normal(size=(9, 3))
+        p = rng.normal(size=(9, 3))
+        y = np.concatenate([pos.ravel(), p.ravel()])
+        want = reference(y)
+        assert np.abs(rhs(0.0, y) - want).max() < 1e-13 * np.abs(want).max()
+    pos[1] = pos[0] + [1.2, 0.5, 0.0]  # overlapping pair: the fallback (overlap form) is used
+    y = np.concatenate([pos.ravel(), p.ravel()])
+    rhs.fallback = lambda t, y: np.full(y.shape, 7.0)
+    assert np.all(rhs(0.0, y) == 7.0)
+
+
+def test_square_lattice_rotates_mirror_symmetrically():
+    """3x3 lattice from the state at rest without hydrodynamics (all p along x, at R* from the trap centres): with
+    hydrodynamics the colloids on the symmetry axis (y = 0) do not turn, mirror pairs (y -> -y) turn in opposite
+    senses at every time, and they do turn (the rest state is destroyed off the axis; paper fig. 3x3-traps)."""
+    traps, pos0, p0 = _square_3x3()
+    t = np.linspace(0, 100, 51)
+    tr = integrate_deterministic(FLUID, pos0, p0, (0, 100), fields=traps, v0=1.0, slip=dict(V2s=0.3, V3t=0.5),
+                                 t_eval=t, rtol=1e-10, atol=1e-12)
+    y = traps.centres[:, 1]
+    axis, lower, upper = np.flatnonzero(y == 0), np.flatnonzero(y < 0), np.flatnonzero(y > 0)
+    lower, upper = lower[np.argsort(traps.centres[lower, 0])], upper[np.argsort(traps.centres[upper, 0])]
+    mirror = np.array([1.0, -1.0, 1.0])
+    w_max = 0.0
+    for pos, ori in zip(tr.positions, tr.orientations):
+        _, W = FLUID.rigid_body_motion(pos, *traps.forces_torques(pos, ori),
+                                       modes=particles.SlipModes.uniaxial(ori, vs=1.0, V2s=0.3, V3t=0.5))
+        assert np.abs(W[axis]).max() < 1e-12
+        # the mirror image of the angular velocity (a pseudovector) under y -> -y is (-W_x, W_y, -W_z)
+        np.testing.assert_allclose(W[upper], -mirror * W[lower], atol=1e-10)
+        np.testing.assert_allclose(pos[upper], mirror * pos[lower], atol=1e-8)
+        w_max = max(w_max, np.abs(W[upper, 2]).max())
+    assert w_max > 1e-3  # the off-axis colloids turn
+
+
+def test_collinear_rest_state_is_linearly_stable():
+    """The stationary state of collinear traps (p along the line) is stable: every eigenvalue of the Jacobian on the
+    tangent space (positions; orientations perpendicular to p) has a negative real part. Measured: the positional
+    modes -0.25 to -0.42 (about -k mu_t = -0.318, split by the interactions), the orientational ones weak, -5.3e-4
+    and -1.0e-3 +- 6.4e-3 i (the hydrodynamic torques at 8 b spacing)."""
+    from particles.brownian.deterministic import _compiled_rhs
+    from particles.brownian.integrators import _field_evaluator
+
+    k, vs, slip = 1.0, 0.4, dict(V2s=0.3, V3t=0.5)
+    traps = F.HarmonicTraps.line(k, 3, spacing=8.0)
+    p0 = np.tile([1.0, 0.0, 0.0], (3, 1))
+    tr = integrate_deterministic(FLUID, traps.centres.copy(), p0, (0, 300), fields=traps, v0=vs, slip=slip,
+                                 rtol=1e-11, atol=1e-13)
+    y0 = np.concatenate([tr.positions[-1].ravel(), tr.orientations[-1].ravel()])
+    rhs = _compiled_rhs(FLUID, 3, dict(slip, vs=vs), _field_evaluator(traps))
+    assert np.abs(rhs(0.0, y0)).max() < 1e-9  # stationary
+    # tangent basis: 9 position directions, 2 per orientation perpendicular to p = x: y and z
+    basis = [np.eye(18)[a] for a in range(9)] + [np.eye(18)[9 + 3 * i + c] for i in range(3) for c in (1, 2)]
+    B = np.array(basis).T
+    eps = 1e-6
+    J = np.column_stack([(rhs(0.0, y0 + eps * v) - rhs(0.0, y0 - eps * v)) / (2 * eps) for v in B.T])
+    eig = np.linalg.eigvals(B.T @ J)
+    assert np.all(eig.real < -1e-4), np.sort(eig.real)
