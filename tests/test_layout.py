@@ -105,6 +105,19 @@ def test_flow_example_writes_its_results(tmp_path):
     assert eq > pole
 
 
+def test_trap_lattice_example_shows_the_mirror_symmetric_rotation(tmp_path):
+    script = ROOT / "examples" / "trap_lattice_3x3.py"
+    out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--t-end", "40"], capture_output=True,
+                         text=True, timeout=600, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "trap_lattice_3x3.png").stat().st_size > 10_000
+    lines = (tmp_path / "trap_lattice_3x3.txt").read_text().splitlines()
+    axis = float([s for s in lines if s.startswith("symmetry axis")][0].split("= ")[1])
+    mirror = [s for s in lines if s.startswith("mirror pairs")][0]
+    pair, off = (float(mirror.split(k)[1].split(",")[0]) for k in ("down)| = ", "off the axis = "))
+    assert axis < 1e-12 and pair < 1e-10 and off > 1e-2
+
+
 def test_main_job_example_runs_and_agrees(tmp_path):
     script = ROOT / "examples" / "abp_trap_particles_vs_continuum.py"
     out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--realizations", "20000"],
