@@ -12,9 +12,11 @@ p: 1 when every mirror pair is exactly mirror-symmetric): from the symmetric ini
 a second run from initial angles perturbed by 1e-6 (random) shows whether the mirror synchronisation survives a
 broken symmetry (1 - S on a log scale). Time unit: ``tau_r = 8 pi eta b/k``.
 
-Run:      python examples/trap_lattice_3x3.py [--out results] [--t-end 200]
+Run:      python examples/trap_lattice_3x3.py [--out results] [--t-end 200] [--movie]
 Expected: about 10 s (the compiled right-hand side: integrate_deterministic in unbounded fluid); writes
-          results/trap_lattice_3x3.png and results/trap_lattice_3x3.txt.
+          results/trap_lattice_3x3.png and results/trap_lattice_3x3.txt; with --movie (needs the optional
+          imageio-ffmpeg, ``pip install "smolu[movie]"``) also results/trap_lattice_3x3.mp4 (flow and colloids,
+          200 frames, about two minutes more).
 """
 
 from __future__ import annotations
@@ -37,7 +39,49 @@ B, ETA, K, VS, SPACING = 1.0, 1.0 / 6.0, 2.0, 1.0, 8.0
 SLIP = dict(V2s=0.3, V3t=0.5)
 
 
-def main(out: pathlib.Path, t_end: float) -> None:
+def _frame(ax, fluid, traps, pos, ori, t, xs):
+    """Streamlines on the log flow speed in the plane z = 0, traps and colloids."""
+    n = len(xs)
+    X, Y = np.meshgrid(xs, xs)
+    pts = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
+    f, _ = traps.forces_torques(pos, ori)
+    u = fluid.flow(pts, pos, forces=f, modes=particles.SlipModes.uniaxial(ori, vs=VS, **SLIP)).reshape(n, n, 3)
+    speed = np.linalg.norm(u[..., :2], axis=-1)
+    im = ax.pcolormesh(X, Y, np.log10(speed / np.nanmax(speed)), shading="auto", cmap="viridis", vmin=-3, vmax=0)
+    ax.streamplot(xs, xs, np.nan_to_num(u[..., 0]), np.nan_to_num(u[..., 1]), color="w", density=1.2, linewidth=0.5)
+    for c in traps.centres:
+        ax.add_patch(plt.Circle(c[:2], 0.35, color="0.7"))
+    for i in range(len(pos)):
+        ax.add_patch(plt.Circle(pos[i, :2], B, color="tab:green"))
+        ax.arrow(pos[i, 0], pos[i, 1], 1.6 * ori[i, 0], 1.6 * ori[i, 1], color="k", width=0.12)
+    ax.set_title(f"t = {t:.0f} tau_r: log10 |u|/max |u| in the plane of the traps")
+    ax.set_aspect("equal")
+    ax.set_xlim(xs[0], xs[-1])
+    ax.set_ylim(xs[0], xs[-1])
+    ax.set_xlabel("x / b")
+    ax.set_ylabel("y / b")
+    return im
+
+
+def _movie(path, fluid, traps, tr, tau_r, xs):
+    import imageio_ffmpeg
+
+    fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=100)
+    frames = np.linspace(0, len(tr.times) - 1, 200).astype(int)
+    fig.canvas.draw()
+    w, h = fig.canvas.get_width_height()
+    writer = imageio_ffmpeg.write_frames(str(path), (w, h), fps=20, macro_block_size=1)
+    writer.send(None)
+    for k in frames:
+        ax.clear()
+        _frame(ax, fluid, traps, tr.positions[k], tr.orientations[k], tr.times[k] / tau_r, xs)
+        fig.canvas.draw()
+        writer.send(np.asarray(fig.canvas.buffer_rgba())[..., :3].tobytes())
+    writer.close()
+    plt.close(fig)
+
+
+def main(out: pathlib.Path, t_end: float, movie: bool = False) -> None:
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     fluid = particles.Unbounded(radius=B, viscosity=ETA)
@@ -76,30 +120,10 @@ def main(out: pathlib.Path, t_end: float) -> None:
              "final in-plane angles theta / pi (rows y = -8, 0, 8; columns x = -8, 0, 8): "
              + str(np.round(theta[-1].reshape(3, 3).T / np.pi, 4).tolist())]
     fig, axes = plt.subplots(2, 3, figsize=(15, 9.5), constrained_layout=True)
-    n = 160
-    xs = np.linspace(-14, 14, n)
-    X, Y = np.meshgrid(xs, xs)
-    pts = np.stack([X.ravel(), Y.ravel(), np.zeros(X.size)], axis=1)
+    xs = np.linspace(-14, 14, 160)
     for col, k in enumerate((0, len(times) // 8, len(times) - 1)):
-        pos, ori = tr.positions[k], tr.orientations[k]
-        f, tq = traps.forces_torques(pos, ori)
-        u = fluid.flow(pts, pos, forces=f, modes=particles.SlipModes.uniaxial(ori, vs=VS, **SLIP)).reshape(n, n, 3)
-        speed = np.linalg.norm(u[..., :2], axis=-1)
         ax = axes[0, col]
-        im = ax.pcolormesh(X, Y, np.log10(speed / np.nanmax(speed)), shading="auto", cmap="viridis", vmin=-3, vmax=0)
-        ax.streamplot(xs, xs, np.nan_to_num(u[..., 0]), np.nan_to_num(u[..., 1]), color="w", density=1.2,
-                      linewidth=0.5)
-        for c in traps.centres:
-            ax.add_patch(plt.Circle(c[:2], 0.35, color="0.7"))
-        for i in range(9):
-            ax.add_patch(plt.Circle(pos[i, :2], B, color="tab:green"))
-            ax.arrow(pos[i, 0], pos[i, 1], 1.6 * ori[i, 0], 1.6 * ori[i, 1], color="k", width=0.12)
-        ax.set_title(f"t = {times[k] / tau_r:.0f} tau_r: log10 |u|/max |u| in the plane of the traps")
-        ax.set_aspect("equal")
-        ax.set_xlim(-14, 14)
-        ax.set_ylim(-14, 14)
-        ax.set_xlabel("x / b")
-        ax.set_ylabel("y / b")
+        im = _frame(ax, fluid, traps, tr.positions[k], tr.orientations[k], times[k] / tau_r, xs)
         fig.colorbar(im, ax=ax, shrink=0.8)
     ax = axes[1, 0]
     for i, style in zip(range(9), ["-"] * 9):
@@ -123,6 +147,9 @@ def main(out: pathlib.Path, t_end: float) -> None:
     ax.set_title("mirror synchronisation: 1 - S(t)")
     png = out / "trap_lattice_3x3.png"
     fig.savefig(png, dpi=100)
+    if movie:
+        _movie(out / "trap_lattice_3x3.mp4", fluid, traps, tr, tau_r, xs)
+        png = f"{png} and {out / 'trap_lattice_3x3.mp4'}"
     lines.append(f"wrote {png} in {time.perf_counter() - t0:.1f} s")
     (out / "trap_lattice_3x3.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
@@ -132,5 +159,6 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="output folder")
     parser.add_argument("--t-end", type=float, default=200.0, help="end time in units of tau_r = 8 pi eta b/k")
+    parser.add_argument("--movie", action="store_true", help="also write an mp4 (needs imageio-ffmpeg)")
     args = parser.parse_args()
-    main(args.out, args.t_end)
+    main(args.out, args.t_end, args.movie)
