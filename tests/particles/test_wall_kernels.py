@@ -147,9 +147,8 @@ def test_generated_block_up_to_date():
     from pathlib import Path
 
     text = Path(wk.__file__).read_text()
-    a = text.index(" " * 12 + wk._BEGIN)
-    b = text.index(wk._END, a) + len(wk._END) + 1
-    assert text[a:b] == wk._generate()
+    a, b = wk._block(text)
+    assert text[a:b].startswith(wk._BEGIN) and text[a:b] == wk._generate()
 
 
 # ---------------------------------------------------------------------------- self-only (lone spheres)
@@ -231,6 +230,36 @@ def test_generated_self_block_up_to_date():
     from pathlib import Path
 
     text = Path(wk.__file__).read_text()
-    a = text.index(" " * 8 + wk._BEGIN_SELF)
-    b = text.index(wk._END, a) + len(wk._END) + 1
-    assert text[a:b] == wk._generate(self_only=True)
+    a, b = wk._block(text, self_only=True)
+    assert text[a:b].lstrip().startswith(wk._BEGIN_SELF) and text[a:b] == wk._generate(self_only=True)
+
+
+# ---------------------------------------------------------------------------- pair kernel layout
+def test_mode_arrays_full_storage():
+    """The rows the zero traces fix (zz; xzz, yzz, zzz) are stored after the independent ones."""
+    _, _, _, modes = _config(7, 15)
+    arrays, flags = wk.mode_arrays(modes)
+    assert flags.all()
+    for mode, arr in zip(wk.KERNEL_MODES, arrays):
+        full = modes.full(mode)
+        assert arr.shape == (wk._NFULL[mode], 7)
+        if mode in ("2s", "3a"):
+            assert np.array_equal(arr[5], full[:, 2, 2]) and np.allclose(arr[5], -(arr[0] + arr[3]), atol=1e-15)
+        if mode in ("3s", "4a"):
+            assert np.array_equal(arr[7:], np.stack([full[:, 0, 2, 2], full[:, 1, 2, 2], full[:, 2, 2, 2]]))
+
+
+def test_rigid_body_motion_all_terms_odd_size():
+    """Forces, torques and every mode at once, N = 37 (vectorised loop bodies and their remainders), against the
+    dense mobility and propulsion matrices plus the active velocities."""
+    wall = Wall(B, ETA)
+    pos, F, T, modes = _config(37, 16)
+    n = len(pos)
+    V, W = wall.rigid_body_motion(pos, forces=F, torques=T, modes=modes)
+    out = wall.mobility_matrix(pos) @ np.concatenate([F.ravel(), T.ravel()])
+    Vr, Wr = out[:3 * n].reshape(n, 3), out[3 * n:].reshape(n, 3)
+    Vr, Wr = Vr + modes.active_velocity(), Wr + modes.active_angular_velocity(B)
+    for mode in wk.COMPILED_MODES:
+        out = wall.propulsion_matrix(pos, mode) @ modes.compact(mode).ravel()
+        Vr, Wr = Vr + out[:3 * n].reshape(n, 3), Wr + out[3 * n:].reshape(n, 3)
+    assert _rel(V, Vr) < TOL and _rel(W, Wr) < TOL
