@@ -9,7 +9,10 @@
 
 The floor is the cost of the same number of forward and inverse real FFTs on the same padded grid
 (closures.convolution.fft_floor), measured in the same run; the ratio is what the moments, the kernel
-contraction and the face averaging add.
+contraction and the face averaging add. In free space the convolution does less than the floor's transforms: they
+are pruned (the rows of zero padding and those the crop drops are skipped), and sources whose kernel columns are
+multiples of another's (the mean field's Brownian columns: -kT times the mobility's) are summed before one forward
+transform (``Convolution.n_fwd``, printed where it is below n_in), so a ratio below 1 is possible.
 
 Run: python bench/bench_closure.py
 """
@@ -26,6 +29,11 @@ import particles.fields as F
 from closures.convolution import fft_floor
 from closures.pair import FixedOrientationPair
 from smolu.models.abp2d import ABP2D, make_grid
+
+
+def fwd(conv) -> str:
+    """`` (n_fwd done)`` where the convolution merges sources (module docstring)."""
+    return f" ({conv.n_fwd} fwd done)" if conv.n_fwd < conv.n_in else ""
 
 
 def best(fn, reps=5):
@@ -52,8 +60,8 @@ def main():
     t = best(lambda: pair.velocity(rho, force))
     floor = fft_floor(grid.shape, pair.conv.n_in, pair.conv.n_out, workers=pair.conv.workers)
     print(f"3D fixed orientation 64^3: pair term {t * 1e3:7.1f} ms, FFT floor ({pair.conv.n_in} fwd + "
-          f"{pair.conv.n_out} inv on 128^3) {floor * 1e3:7.1f} ms: {t / floor:.2f}x floor; kernel setup {setup:.1f} s",
-          flush=True)
+          f"{pair.conv.n_out} inv on 128^3) {floor * 1e3:7.1f} ms: {t / floor:.2f}x floor; kernel setup {setup:.1f} s"
+          f"{fwd(pair.conv)}", flush=True)
 
     grid = make_grid((-32, 32), (-32, 32), (128, 128, 64))
     state = pde.ScalarField(grid, rng.random(grid.shape))
@@ -74,7 +82,7 @@ def main():
         t_rhs = best(lambda: rhs(state.data))
         print(f"monolayer 128x128x64{label}: pair fields {t_pair * 1e3:7.1f} ms, FFT floor ({conv.n_in} fwd + "
               f"{conv.n_out} inv on 256^2) {floor * 1e3:6.2f} ms: {t_pair / floor:.2f}x floor; whole RHS "
-              f"{t_rhs * 1e3:.1f} ms vs one-body RHS {t_lin * 1e3:.1f} ms; setup {setup:.1f} s", flush=True)
+              f"{t_rhs * 1e3:.1f} ms vs one-body RHS {t_lin * 1e3:.1f} ms; setup {setup:.1f} s{fwd(conv)}", flush=True)
 
     monolayer("", "mean_field")
     from closures.registry import Tabulated

@@ -59,6 +59,7 @@ __all__ = [
     "slip_fourier_3d",
     "slip_fourier_monolayer",
     "monolayer_slip_harmonics_fourier",
+    "image_slip_harmonics_fourier",
 ]
 
 #: uniaxial slip amplitudes with pair flows (same keys as :data:`closures.pair.SLIP_KEYS`)
@@ -439,4 +440,44 @@ def monolayer_slip_harmonics_fourier(q, slip, b, order, nodes=None):
             terms = {key: sum(ph[i] * per_theta[i][key] for i in range(nq)) * (2 * np.pi / nq / norm)
                      for key in per_theta[0]}
             ut[nz, :, h], wz[nz, h] = _monolayer_terms(terms, q2[nz], qq[nz], mom)
+    return ut.reshape(shape + (2, nh)), wz.reshape(shape + (nh,))
+
+
+def image_slip_harmonics_fourier(q, slip, b, order, image):
+    """The orientational harmonics ``a_h(q)`` of :func:`monolayer_slip_harmonics_fourier` for the image part of a
+    monolayer above a plane boundary: ``image(mode, q, tensor, b) -> (V (..., 2), W_z (...))`` is the geometry's
+    Fourier image propulsion (:meth:`particles.plane_monolayer.MonolayerGreens.image_slip_fourier_monolayer`).
+    The image is linear in the mode tensors ``SlipModes.uniaxial(p(theta)).full(mode)``, trigonometric polynomials
+    of degree <= 3 in theta: they are projected on the harmonics by a 16-point trapezoid rule (exact), then one
+    image evaluation per mode and harmonic. Unlike the direct kernels the image is smooth and is not cut at r < 2b.
+
+    Returns:
+        ``(ut (..., 2, n_h), wz (..., n_h))`` complex, ``n_h = 1 + 2 order``.
+    """
+    order = int(order)
+    if order < 0:
+        raise ValueError(f"order must be >= 0, got {order}")
+    slip = _check_slip(slip)
+    shape, q2, _ = _inplane(q)
+    nh = 1 + 2 * order
+    nq = 16
+    tq = 2 * np.pi * np.arange(nq) / nq
+    phis = [np.ones(nq)]
+    for mm in range(1, order + 1):
+        phis += [np.cos(mm * tq), np.sin(mm * tq)]
+    ut = np.zeros((q2.shape[0], 2, nh), complex)
+    wz = np.zeros((q2.shape[0], nh), complex)
+    if not slip:
+        return ut.reshape(shape + (2, nh)), wz.reshape(shape + (nh,))
+    p = np.stack([np.cos(tq), np.sin(tq), np.zeros(nq)], -1)
+    modes = SlipModes.uniaxial(p, **slip)
+    for key in slip:
+        mode = _MODE[key]
+        tensors = modes.full(mode)  # (nq, 3, ...)
+        for h, ph in enumerate(phis):
+            norm = 2 * np.pi if h == 0 else np.pi
+            t = np.tensordot(ph * (2 * np.pi / nq / norm), tensors, axes=(0, 0))
+            v, w = image(mode, q2, t, b)
+            ut[:, :, h] += v
+            wz[:, h] += w
     return ut.reshape(shape + (2, nh)), wz.reshape(shape + (nh,))

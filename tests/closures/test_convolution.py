@@ -149,3 +149,83 @@ def test_periodic_monolayer_single_mode():
     assert np.abs(want_w).max() > 1e-3
     with pytest.raises(ValueError, match="without slip"):  # slip with g != 1: the regularised interior is unknown
         MonolayerPair(fluid, kT=1.0, grid=grid, closure="excluded_volume", slip={"V2s": 1.0})
+
+
+def _mixed(r):
+    """(4, 3) kernel of even (mu^TT), odd (mu^RT) and neither (a shifted Gaussian) blocks: real, imaginary and
+    complex transforms."""
+    rr = np.linalg.norm(r, axis=-1)[..., None]
+    safe = np.where(rr > 0, r, [1e-9, 0, 0])
+    k = np.zeros(r.shape[:-1] + (4, 3))
+    k[..., :3, :] = gu.mu_tt(safe, B, ETA)
+    k[..., 3, :] = gu.mu_rt(safe, B, ETA)[..., 2, :]
+    k[..., 0, 2] += np.exp(-((r - [0.6, -0.3, 0.2]) ** 2).sum(-1))
+    return k
+
+
+@pytest.mark.parametrize("shape, h", [((7, 6), (0.7, 0.9)), ((6, 5, 4), (0.8, 0.6, 0.7))])
+def test_buffered_fill_equals_call_and_direct_sum(shape, h):
+    """convolve_into (2D: the sources written into the zero-padded buffer, transforms into owned buffers) gives
+    conv(s) and the direct sum; a second call with other sources neither reuses stale sources nor changes the first
+    result (a new array each call); a call made while the buffer is in use (here: from inside fill) takes a private
+    array and gives the same numbers."""
+    rng = np.random.default_rng(4)
+    s1, s2 = rng.normal(size=(2, 3) + shape)
+    conv = Convolution(_mixed, shape, h)
+    assert conv.n_rows < 2 * conv.n_out * conv.n_in  # real/imaginary parts and equal blocks stored once
+    ref1, ref2 = direct_sum(_mixed, s1, h), direct_sum(_mixed, s2, h)
+    tol = 1e-12 * np.abs(ref1).max()
+    u1 = conv.convolve_into(lambda buf: np.copyto(buf, s1))
+    keep = u1.copy()
+    assert np.abs(u1 - ref1).max() < tol and np.abs(conv(s1) - ref1).max() < tol
+    nested = []
+
+    def fill(buf):
+        nested.append(conv.convolve_into(lambda b: np.copyto(b, s1)))
+        np.copyto(buf, s2)
+
+    u2 = conv.convolve_into(fill)
+    assert np.abs(u2 - ref2).max() < tol and np.abs(nested[0] - ref1).max() < tol
+    assert np.array_equal(u1, keep) and u1 is not u2
+    assert np.abs(conv(s2) - u2).max() <= 1e-14 * np.abs(ref2).max()
+
+
+def test_convolution_pickles():
+    import pickle
+
+    s = np.random.default_rng(5).normal(size=(3, 5, 4))
+    conv = Convolution(_mixed, (5, 4), (0.5, 0.6))
+    u = conv(s)
+    back = pickle.loads(pickle.dumps(conv))
+    assert np.array_equal(back(s), u)
+
+
+@pytest.mark.parametrize("shape, h", [((7, 6), (0.7, 0.9)), ((5, 4, 3), (0.8, 0.6, 0.7))])
+def test_proportional_and_zero_columns_are_merged(shape, h):
+    """A kernel column that is a multiple of another (-1.7 times, as the mean field's Brownian columns are -kT times
+    the mobility's) is summed into that one's source before one forward transform, a zero column skipped: n_fwd
+    = 3 of 5 sources, the same numbers as the direct sum."""
+    def k(r):
+        m = _mixed(r)
+        return np.concatenate([m, -1.7 * m[..., :, :1], np.zeros(m.shape[:-1] + (1,))], axis=-1)
+    s = np.random.default_rng(6).normal(size=(5,) + shape)
+    conv = Convolution(k, shape, h)
+    ref = direct_sum(k, s, h)
+    assert conv.n_in == 5 and conv.n_fwd == 3
+    for u in (conv(s), conv.convolve_into(lambda buf: np.copyto(buf, s))):
+        assert np.abs(u - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_allocating_fallback_equals_the_buffered_path(monkeypatch):
+    """Without scipy's private pocketfft (another scipy: the self-check at import fails) the allocating path gives
+    the same numbers."""
+    import closures.convolution as cv
+
+    s = np.random.default_rng(8).normal(size=(3, 7, 6))
+    fast = Convolution(_mixed, (7, 6), (0.7, 0.9))
+    assert fast._buffered
+    want = fast(s)
+    monkeypatch.setattr(cv, "_pocketfft", None)
+    slow = Convolution(_mixed, (7, 6), (0.7, 0.9))
+    assert not slow._buffered
+    assert np.abs(slow(s) - want).max() < 1e-13 * np.abs(want).max()

@@ -476,3 +476,38 @@ def test_periodic_monolayer_slip_converges_to_free_space():
             out.append(np.array([u[0, i, j], u[1, i, j], w[i, j]]))
         errs.append(np.abs(out[0] - out[1]).max() / np.abs(out[1]).max())
     assert errs[1] < 0.025 and errs[0] / errs[1] > 6, errs
+
+
+@pytest.mark.parametrize("closure", ["mean_field", "excluded_volume"])
+def test_monolayer_velocities_equal_the_direct_sum_of_the_sources(closure):
+    """Free space: velocities (sources written into the convolution's buffer) equal the direct double sum of the
+    kernel over :meth:`sources` (force, grad rho with zero ghost cells, torque density, theta harmonics) to 1e-12,
+    the results of one call are new arrays that the next call (another density) leaves unchanged, and
+    ``rho``/``harmonics`` passed in give the same numbers (to round-off: without slip rho is otherwise summed by
+    numpy)."""
+    from closures.convolution import direct_sum
+
+    grid = make_grid((-4.0, 4.0), (-3.5, 3.5), (8, 7, 8))
+    x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
+    slip = {"V2s": 0.6, "V3t": -0.4} if closure == "mean_field" else None
+    pair = MonolayerPair(FLUID, kT=0.7, grid=grid, closure=closure, slip=slip, supersample=1)
+    force = np.stack([-0.5 * x[..., 0], 0.3 + 0 * y[..., 0]])
+    h = grid.discretization[:2]
+    out = []
+    for shift in (0.4, -0.9):
+        c = np.exp(-((x - shift) ** 2 + y**2) / 5) * (1 + 0.5 * np.cos(th - shift))
+        tau = 0.2 * c.sum(axis=2) * grid.discretization[2]
+        u, w = pair.velocities(c, force, tau)
+        src = pair.sources(c, force, tau)
+        rho = np.pad(pair.moments(c)[0], 1)  # zero ghost cells
+        grad = [(rho[2:, 1:-1] - rho[:-2, 1:-1]) / (2 * h[0]), (rho[1:-1, 2:] - rho[1:-1, :-2]) / (2 * h[1])]
+        assert np.allclose(src[2:4], grad, rtol=1e-13, atol=0) and np.allclose(src[0:2], force * rho[1:-1, 1:-1])
+        want = pair.closure.pair_factor * direct_sum(pair._kernel, src, h)
+        assert np.abs(np.concatenate([u, w[None]]) - want).max() < 1e-12 * np.abs(want).max()
+        harm = pair.moments(c)
+        u2, w2 = pair.velocities(c, force, tau, rho=harm[0], harmonics=harm)
+        assert np.abs(u2 - u).max() < 1e-13 * np.abs(u).max() and np.abs(w2 - w).max() < 1e-13 * np.abs(w).max()
+        out.append((u, u.copy(), w, w.copy()))
+    for u, uc, w, wc in out:
+        assert np.array_equal(u, uc) and np.array_equal(w, wc)
+    assert np.abs(out[0][0] - out[1][0]).max() > 1e-3 * np.abs(out[0][0]).max()

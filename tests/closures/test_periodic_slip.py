@@ -340,3 +340,92 @@ def test_periodic_monolayer_converges_to_the_free_space_sum():
     assert np.all(e[-1, [0, 1, 3]] < 3e-3), e
     assert np.all(e[1:, [0, 1, 3]] * 6 < e[:-1, [0, 1, 3]]), e
     assert np.all(e[1:, 2] * 3 < e[:-1, 2]) and e[-1, 2] > 0.05, e  # only L^-2 without the mean
+
+
+# ------------------------------------------------------------------ periodic monolayers above a plane boundary
+def _periodic_vs_free(geometry, slip, force, L_values, h=0.5, nt=8):
+    """Pair velocity (U_x, U_y, W_z) of a mean-field monolayer at a probe 9 b from a blob, periodic and free."""
+    from closures.pair import MonolayerPair
+    from smolu.models.abp2d import make_grid
+
+    errs = []
+    for L in L_values:
+        n = int(L / h)
+        out = []
+        for per in (True, False):
+            grid = make_grid((-L / 2, L / 2), (-L / 2, L / 2), (n, n, nt), periodic=(per, per))
+            x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
+            c = np.exp(-(x**2 + y**2) / 2) * (1 + 0.6 * np.cos(th - 0.5) + 0.3 * np.cos(2 * th))
+            f = None if force is None else np.broadcast_to(np.asarray(force, float)[:, None, None], (2, n, n))
+            u, w = MonolayerPair(geometry, kT=1e-12, grid=grid, closure="mean_field", slip=slip,
+                                 supersample=1).velocities(c, force=f)
+            i, j = n // 2 + int(9 / h), n // 2 + int(2 / h)
+            out.append(np.array([u[0, i, j], u[1, i, j], w[i, j]]))
+        errs.append(np.abs(out[0] - out[1]).max() / np.abs(out[1]).max())
+    return errs
+
+
+def test_periodic_wall_monolayer_keeps_the_mean_mobility():
+    """A blob pushed by a uniform force in a periodic monolayer at h = 1.5 b above a wall: the pair mobility falls as
+    r^-3, so with the wall's finite mean mobility (h - b/3)/eta at q = 0 the periodic sum approaches the free-space
+    one as L^-3 at a probe 9 b away (measured 48 %, 4.5 %, 0.55 % at L = 24, 48, 96 b); the zero-mean convention
+    would leave the uniform -(h - b/3) F_net/(eta L^2): 140 %, 42 %, 11 % (L^-2)."""
+    import particles
+
+    wall = particles.Wall(1.0, 1 / (6 * np.pi)).monolayer(1.5)
+    errs = _periodic_vs_free(wall, None, (1.0, 0.4), (24.0, 48.0))
+    assert errs[1] < 0.06 and errs[0] / errs[1] > 6, errs
+
+
+@pytest.mark.parametrize("boundary, h, L, ratio", [("wall", 1.0, (20.0, 40.0), 20), ("free_surface", 0.5, (24.0, 48.0), 6)])
+def test_periodic_monolayer_slip_above_a_boundary_converges_to_free_space(boundary, h, L, ratio):
+    """Mean field with 2s + 3t slip (unbounded Fourier kernels plus the image ones of particles.greens.plane_fourier on
+    the theta harmonics) at height 1.5 b: far from a blob (9 b) the periodic pair velocity approaches the free-space
+    one as the box grows. Measured: wall 73 % -> 1.3 % from L = 20 to 40 b (cells of b; with cells of b/2 20 %, 0.42 %,
+    0.012 % at L = 24, 48, 96 b: the wall screens the slip flows, the periodic images fall faster than L^-3); free
+    surface 44 %, 5.0 %, 0.61 % at L = 24, 48, 96 b (L^-3, as in unbounded fluid). A wrong image transform would
+    leave the image's own size (tens of %) at every L."""
+    import particles
+
+    geom = {"wall": particles.Wall, "free_surface": particles.FreeSurface}[boundary](1.0, 1 / (6 * np.pi))
+    errs = _periodic_vs_free(geom.monolayer(1.5), {"V2s": 0.8, "V3t": -0.6}, None, L, h=h)
+    assert errs[1] < 0.08 and errs[0] / errs[1] > ratio, errs
+
+
+def test_image_slip_harmonics_reconstruct_the_image_kernel():
+    """sum_h a_h(q) phi_h(theta) of the image harmonics equals the image transform of the tensors at theta."""
+    import particles
+
+    mono = particles.Wall(1.0, 0.5).monolayer(1.3)
+    slip = {"V2s": 0.7, "V3t": -0.4, "V3s": 0.3}
+    q = np.array([[0.3, -0.2, 0.0], [1.1, 0.4, 0.0], [0.0, 2.0, 0.0]])
+    ut, wz = ps.image_slip_harmonics_fourier(q, slip, 1.0, 3, mono.greens.image_slip_fourier_monolayer)
+    for theta in (0.0, 0.7, 2.9):
+        phis = [1.0] + sum(([np.cos(m * theta), np.sin(m * theta)] for m in range(1, 4)), [])
+        p = np.array([[np.cos(theta), np.sin(theta), 0.0]])
+        modes = SlipModes.uniaxial(p, **slip)
+        ref_u, ref_w = 0.0, 0.0
+        for key in slip:
+            v, w = mono.greens.image_slip_fourier_monolayer(key[1:], q, modes.full(key[1:])[0], 1.0)
+            ref_u, ref_w = ref_u + v, ref_w + w
+        assert np.allclose(ut @ np.array(phis), ref_u, rtol=1e-12, atol=1e-15)
+        assert np.allclose(wz @ np.array(phis), ref_w, rtol=1e-12, atol=1e-15)
+
+
+def test_uniform_periodic_monolayer_pushed_along_a_wall_drags_a_couette_flow():
+    """A uniform monolayer (density rho) at height h above a wall, every sphere pushed by F: the pair term is the
+    mean mobility alone, U = rho (h - b/3) F/eta (the Couette flow f h/eta of the force density f = rho F, less the
+    spheres' size); in unbounded fluid the periodic convention gives 0 (no momentum sink)."""
+    import particles
+    from closures.pair import MonolayerPair
+    from smolu.models.abp2d import make_grid
+
+    b, eta, h, rho = 1.0, 0.3, 1.7, 0.05
+    grid = make_grid((0, 16), (0, 16), (16, 16, 4), periodic=(True, True))
+    c = np.full(grid.shape, rho / (2 * np.pi))
+    F = np.array([0.8, -0.3])
+    force = np.broadcast_to(F[:, None, None], (2, 16, 16))
+    for geom, want in ((particles.Wall(b, eta).monolayer(h), rho * (h - b / 3) / eta * F),
+                       (particles.Unbounded(b, eta), np.zeros(2))):
+        u, w = MonolayerPair(geom, kT=1.0, grid=grid, closure="mean_field").velocities(c, force=force)
+        assert np.allclose(u, want[:, None, None], rtol=1e-12, atol=1e-14) and np.abs(w).max() < 1e-14

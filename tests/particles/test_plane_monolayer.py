@@ -326,7 +326,8 @@ def test_single_neighbour_with_slip_equals_the_parent_two_body_problem():
 
 
 def test_refusals():
-    """Bad heights and off-plane positions, other normals, periodic boxes (no Fourier form) and 3D consumers."""
+    """Bad heights and off-plane positions, other normals and 3D consumers (periodic boxes are taken: the image
+    kernels' Fourier forms, tests/closures/test_periodic_slip.py)."""
     wall = PARENTS["wall"]
     with pytest.raises(ValueError, match="height"):
         PlaneMonolayer(wall, 0.9 * B)
@@ -339,8 +340,8 @@ def test_refusals():
     with pytest.raises(ValueError, match="normal"):
         mono.inplane((1.0, 0.0, 0.0))
     periodic = make_grid((0.0, 10.0), (0.0, 10.0), (8, 8, 4), periodic=[True, True])
-    with pytest.raises(ValueError, match="Fourier"):
-        MonolayerPair(mono, kT=1.0, grid=periodic)
+    assert MonolayerPair(mono, kT=1.0, grid=periodic).conv.mean  # a wall keeps the mean mobility at q = 0
+    assert not MonolayerPair(PARENTS["free_surface"].monolayer(2 * B), kT=1.0, grid=periodic).conv.mean
     import pde
 
     g3 = pde.CartesianGrid([(-4, 4)] * 3, [6] * 3)
