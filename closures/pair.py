@@ -37,25 +37,12 @@ from numba import prange
 from particles._jit import jit
 from particles.modes import MODE_RANK, SlipModes
 
-from .convolution import Convolution, min_image_transform
+from .convolution import _PARALLEL_WORK, Convolution, min_image_transform
 from .periodic_slip import (_MODE, SLIP_KEYS, _check_slip, image_slip_harmonics_fourier, monolayer_slip_harmonics_fourier,
                             slip_fourier_3d)
 from .registry import get
 
 __all__ = ["MonolayerPair", "FixedOrientationPair", "SLIP_KEYS", "slip_fourier"]
-
-@jit(parallel=True)
-def _theta_moments(c, w, out):
-    """``out[h, i, j] = sum_k w[h, k] c[i, j, k]`` in one pass over c (parallel over i)."""
-    nx, ny, nt = c.shape
-    nh = w.shape[0]
-    for i in prange(nx):
-        for j in range(ny):
-            for h in range(nh):
-                acc = 0.0
-                for k in range(nt):
-                    acc += w[h, k] * c[i, j, k]
-                out[h, i, j] = acc
 
 
 def _slip_velocity(r, p, slip, b, greens):
@@ -342,11 +329,11 @@ class MonolayerPair:
         c = np.asarray(c, float)
         if c.shape != self.shape + (len(self._phi_theta),):
             raise ValueError(f"c must have the grid shape {self.shape + (len(self._phi_theta),)}, got {c.shape}")
-        from .convolution import _PARALLEL_WORK  # serial below it (a parallel region can wait a scheduler slice)
-
         out = np.empty((len(self._moment_rows),) + self.shape)
         w = self._moment_rows * self.ht
-        if c.size * len(w) >= _PARALLEL_WORK:  # strided views (py-pde data) read in place
+        # strided views (py-pde data) read in place; serial below _PARALLEL_WORK (a parallel region can wait a
+        # scheduler slice on a busy machine)
+        if c.size * len(w) >= _PARALLEL_WORK:
             _theta_moments_4_parallel(c, w, out)
         else:
             _theta_moments_4(c, w, out, 0, c.shape[0])
@@ -415,9 +402,9 @@ class MonolayerPair:
 
 @jit
 def _theta_moments_4(c, w, out, i0, i1):
-    """``out[h, i, j] = sum_k w[h, k] c[i, j, k]`` for the rows i0 <= i < i1 (serial), the sums of
-    :func:`_theta_moments` (the same order, the same bits) four cells j at a time: four independent chains hide the
-    add latency (1.5-2x faster at 128 x 128 x 64)."""
+    """``out[h, i, j] = sum_k w[h, k] c[i, j, k]`` for the rows i0 <= i < i1 (serial), summed in k order (the bits
+    of a plain loop), four cells j at a time: four independent chains hide the add latency (1.5-2x faster than one
+    cell at a time at 128 x 128 x 64)."""
     ny, nt = c.shape[1:]
     nh = w.shape[0]
     ny4 = ny - ny % 4
