@@ -403,6 +403,20 @@ def slip_fourier_monolayer(q, theta, slip, b, nodes=None):
     return u.reshape(shape + (2,)), w.reshape(shape)
 
 
+def _harmonic_rows(order, nq: int = 16):
+    """Trapezoid nodes ``theta_i`` (nq,) and the projection rows (1 + 2 order, nq) ``phi_h(theta_i) 2 pi/(nq N_h)``
+    (``phi_h = 1, cos, sin, cos 2theta, ...``; ``N_0 = 2 pi``, ``N_h = pi``): ``a_h = sum_i row_h[i] f(theta_i)``, exact
+    for trigonometric polynomials f of degree < nq - order."""
+    order = int(order)
+    if order < 0:
+        raise ValueError(f"order must be >= 0, got {order}")
+    tq = 2 * np.pi * np.arange(nq) / nq
+    rows = [np.full(nq, 1.0 / nq)]
+    for mm in range(1, order + 1):
+        rows += [2.0 / nq * np.cos(mm * tq), 2.0 / nq * np.sin(mm * tq)]
+    return tq, np.array(rows)
+
+
 def monolayer_slip_harmonics_fourier(q, slip, b, order, nodes=None):
     """Orientational harmonic coefficients of the quasi-2D slip kernels (Fourier counterpart of the ``a_h`` of
     :class:`closures.pair.MonolayerPair`):
@@ -419,26 +433,17 @@ def monolayer_slip_harmonics_fourier(q, slip, b, order, nodes=None):
     Returns:
         ``(ut (..., 2, n_h), wz (..., n_h))`` complex, ``n_h = 1 + 2 order``.
     """
-    order = int(order)
-    if order < 0:
-        raise ValueError(f"order must be >= 0, got {order}")
     shape, q2, qq = _inplane(q)
-    nh = 1 + 2 * order
-    nq = 16
-    tq = 2 * np.pi * np.arange(nq) / nq
-    phis = [np.ones(nq)]
-    for mm in range(1, order + 1):
-        phis += [np.cos(mm * tq), np.sin(mm * tq)]
+    tq, rows = _harmonic_rows(order)
+    nh = len(rows)
     per_theta = [slip_derivative_terms(np.array([np.cos(t), np.sin(t), 0.0]), slip, b) for t in tq]
     ut = np.zeros((q2.shape[0], 2, nh), complex)
     wz = np.zeros((q2.shape[0], nh), complex)
     nz = qq > 0
     if per_theta[0] and nz.any():
         mom = _radial_moments(qq[nz], b, nodes)
-        for h, ph in enumerate(phis):
-            norm = 2 * np.pi if h == 0 else np.pi
-            terms = {key: sum(ph[i] * per_theta[i][key] for i in range(nq)) * (2 * np.pi / nq / norm)
-                     for key in per_theta[0]}
+        for h, row in enumerate(rows):
+            terms = {key: sum(row[i] * per_theta[i][key] for i in range(len(tq))) for key in per_theta[0]}
             ut[nz, :, h], wz[nz, h] = _monolayer_terms(terms, q2[nz], qq[nz], mom)
     return ut.reshape(shape + (2, nh)), wz.reshape(shape + (nh,))
 
@@ -454,29 +459,21 @@ def image_slip_harmonics_fourier(q, slip, b, order, image):
     Returns:
         ``(ut (..., 2, n_h), wz (..., n_h))`` complex, ``n_h = 1 + 2 order``.
     """
-    order = int(order)
-    if order < 0:
-        raise ValueError(f"order must be >= 0, got {order}")
     slip = _check_slip(slip)
     shape, q2, _ = _inplane(q)
-    nh = 1 + 2 * order
-    nq = 16
-    tq = 2 * np.pi * np.arange(nq) / nq
-    phis = [np.ones(nq)]
-    for mm in range(1, order + 1):
-        phis += [np.cos(mm * tq), np.sin(mm * tq)]
+    tq, rows = _harmonic_rows(order)
+    nh = len(rows)
     ut = np.zeros((q2.shape[0], 2, nh), complex)
     wz = np.zeros((q2.shape[0], nh), complex)
     if not slip:
         return ut.reshape(shape + (2, nh)), wz.reshape(shape + (nh,))
-    p = np.stack([np.cos(tq), np.sin(tq), np.zeros(nq)], -1)
+    p = np.stack([np.cos(tq), np.sin(tq), np.zeros(len(tq))], -1)
     modes = SlipModes.uniaxial(p, **slip)
     for key in slip:
         mode = _MODE[key]
         tensors = modes.full(mode)  # (nq, 3, ...)
-        for h, ph in enumerate(phis):
-            norm = 2 * np.pi if h == 0 else np.pi
-            t = np.tensordot(ph * (2 * np.pi / nq / norm), tensors, axes=(0, 0))
+        for h, row in enumerate(rows):
+            t = np.tensordot(row, tensors, axes=(0, 0))
             v, w = image(mode, q2, t, b)
             ut[:, :, h] += v
             wz[:, h] += w

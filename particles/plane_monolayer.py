@@ -119,7 +119,7 @@ class MonolayerGreens:
     @property
     def mean_flow(self) -> bool:
         """True if the periodic kernel has a finite q = 0 value (a wall takes up the net force)."""
-        return not self.w_fs
+        return _pf.mean_mobility(self.height, 1.0, 1.0, self.w_fs, self.w_wall) is not None
 
     def _mode_image(self, mode, x, tensor, b):
         x = np.asarray(x, float)

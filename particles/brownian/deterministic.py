@@ -58,10 +58,6 @@ def integrate_deterministic(geometry, positions, orientations, t_span, *, v0: fl
             slip[name] = x
     evaluate = _field_evaluator(fields)
     b = fluid.radius
-    if type(fluid) is Unbounded:
-        rhs = _compiled_rhs(fluid, n, slip, evaluate)
-    else:
-        rhs = None
 
     def python_rhs(t, y):
         r = y[: 3 * n].reshape(n, 3)
@@ -74,10 +70,7 @@ def integrate_deterministic(geometry, positions, orientations, t_span, *, v0: fl
         V, W = fluid.rigid_body_motion(r, forces=F, torques=T, modes=modes)
         return np.concatenate([V.ravel(), np.cross(W, p).ravel()])
 
-    if rhs is None:
-        rhs = python_rhs
-    else:
-        rhs.fallback = python_rhs
+    rhs = _compiled_rhs(fluid, n, slip, evaluate, python_rhs) if type(fluid) is Unbounded else python_rhs
     sol = solve_ivp(rhs, t_span, np.concatenate([pos.ravel(), ori.ravel()]), method=method, t_eval=t_eval,
                     rtol=rtol, atol=atol)
     if not sol.success:
@@ -90,9 +83,9 @@ def integrate_deterministic(geometry, positions, orientations, t_span, *, v0: fl
 _AMP_KEYS = ("vs", "ws", "V2s", "V3t", "V3a", "V3s", "V4a")
 
 
-def _compiled_rhs(fluid, n, slip, evaluate):
-    """The right-hand side with one compiled motion call (module docstring); ``rhs.fallback`` (set by the caller)
-    takes over for an evaluation with a pair closer than 2b."""
+def _compiled_rhs(fluid, n, slip, evaluate, fallback):
+    """The right-hand side with one compiled motion call (module docstring); ``fallback(t, y)`` takes over for an
+    evaluation with a pair closer than 2b."""
     from .._unbounded_kernels import uniaxial_motion
 
     amps = np.zeros((n, 7))
@@ -118,7 +111,7 @@ def _compiled_rhs(fluid, n, slip, evaluate):
                 T, flags[1] = np.ascontiguousarray(tq.T), 1
         if not uniaxial_motion(np.ascontiguousarray(r.T), np.ascontiguousarray(p.T), F, T, amps, flags, b, eta, mu_t,
                                mu_r, vel, omg):
-            return rhs.fallback(t, y)
+            return fallback(t, y)
         return np.concatenate([vel.T.ravel(), np.cross(omg.T, p).ravel()])
 
     return rhs

@@ -42,9 +42,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..modes import MODE_RANK
+
 __all__ = ["image_fourier_monolayer", "image_slip_fourier_monolayer", "mean_mobility"]
 
-_RANK = {"2s": 2, "3t": 1, "3a": 2, "3s": 3, "4a": 3}
+#: tensor ranks of the slip modes that have image flows
+_RANK = {m: MODE_RANK[m] for m in ("2s", "3t", "3a", "3s", "4a")}
 
 
 def image_fourier_monolayer(q, height: float, b: float, eta: float, w_fs: float, w_wall: float):

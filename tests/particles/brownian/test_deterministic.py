@@ -61,8 +61,6 @@ def test_compiled_right_hand_side_is_rigid_body_motion():
     rng = np.random.default_rng(3)
     fields = F.HarmonicTraps.square(2.0, 3, 3, spacing=8.0) + F.ConstantTorque([0.1, -0.2, 0.3]) + F.Gravity(0.4)
     slip = dict(SLIP_ALL, vs=1.0, ws=0.2)
-    rhs = _compiled_rhs(FLUID, 9, slip, _field_evaluator(fields))
-
     def reference(y):
         pos, p = y[:27].reshape(9, 3), y[27:].reshape(9, 3)
         p = p / np.linalg.norm(p, axis=1, keepdims=True)
@@ -70,7 +68,7 @@ def test_compiled_right_hand_side_is_rigid_body_motion():
                                        modes=particles.SlipModes.uniaxial(p, radius=1.0, **slip))
         return np.concatenate([V.ravel(), np.cross(W, p).ravel()])
 
-    rhs.fallback = lambda t, y: reference(y)
+    rhs = _compiled_rhs(FLUID, 9, slip, _field_evaluator(fields), lambda t, y: np.full(y.shape, 7.0))
     traps, pos0, _ = _square_3x3()
     for trial in range(3):
         pos = pos0 + 0.5 * rng.normal(size=(9, 3))
@@ -80,7 +78,6 @@ def test_compiled_right_hand_side_is_rigid_body_motion():
         assert np.abs(rhs(0.0, y) - want).max() < 1e-13 * np.abs(want).max()
     pos[1] = pos[0] + [1.2, 0.5, 0.0]  # overlapping pair: the fallback (overlap form) is used
     y = np.concatenate([pos.ravel(), p.ravel()])
-    rhs.fallback = lambda t, y: np.full(y.shape, 7.0)
     assert np.all(rhs(0.0, y) == 7.0)
 
 
@@ -122,7 +119,7 @@ def test_collinear_rest_state_is_linearly_stable():
     tr = integrate_deterministic(FLUID, traps.centres.copy(), p0, (0, 300), fields=traps, v0=vs, slip=slip,
                                  rtol=1e-11, atol=1e-13)
     y0 = np.concatenate([tr.positions[-1].ravel(), tr.orientations[-1].ravel()])
-    rhs = _compiled_rhs(FLUID, 3, dict(slip, vs=vs), _field_evaluator(traps))
+    rhs = _compiled_rhs(FLUID, 3, dict(slip, vs=vs), _field_evaluator(traps), None)
     assert np.abs(rhs(0.0, y0)).max() < 1e-9  # stationary
     # tangent basis: 9 position directions, 2 per orientation perpendicular to p = x: y and z
     basis = [np.eye(18)[a] for a in range(9)] + [np.eye(18)[9 + 3 * i + c] for i in range(3) for c in (1, 2)]
