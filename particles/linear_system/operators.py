@@ -79,6 +79,28 @@ def field(dens: Density, b: float, eta: float, x: np.ndarray, interior: bool = F
     return u, p.reshape(m, dens.size)
 
 
+def field_values(dens: Density, b: float, eta: float, x: np.ndarray, coef: np.ndarray, interior: bool = False,
+                 chunk: int = 16384):
+    """Velocity (M, 3) and pressure (M,) at points x (M, 3) of one density with coefficients ``coef`` (S,) (column
+    layout of :func:`field`): the same numbers as ``field(...) @ coef``, contracted before the points so that the
+    cost is O(M K) instead of O(M K S) (in chunks of ``chunk`` points)."""
+    phi, chi = potential_coefficients(dens, b, eta, interior)
+    fn = solid.regular if interior else solid.irregular
+    c3 = np.asarray(coef, dtype=float).reshape(dens.k, 3)
+    pc = phi @ c3                                               # (K, 3): Phi_g's coefficients
+    xc = chi @ np.asarray(coef, dtype=float)                    # (K_full,): chi's coefficients
+    m = x.shape[0]
+    u = np.empty((m, 3))
+    p = np.empty(m)
+    for lo in range(0, m, int(chunk)):
+        xs = x[lo:lo + int(chunk)]
+        h, dh = solid.gradient(fn, xs, dens.deg + 1)
+        d = dh[:, :, :dens.k] @ pc                              # (M, 3, 3): d_a Phi_g
+        u[lo:lo + len(xs)] = h[:, :dens.k] @ pc - np.einsum("mag,mg->ma", d, xs) + dh @ xc
+        p[lo:lo + len(xs)] = -2 * eta * np.einsum("mgg->m", d)
+    return u, p
+
+
 def _test_projection(target_deg: int, b: float, nodes, weights, u):
     """``b^2 Int Y_k u_a dOmega`` (3 K_t, S) of surface velocities u (Q, 3, S), row ``3 k + a``."""
     a = solid.project(u, nodes, weights, target_deg)           # (K_t, 3, S)

@@ -71,8 +71,12 @@ def irregular(x: np.ndarray, deg: int) -> np.ndarray:
     """Irregular solid harmonics ``I_k(x) = R_k(x)/|x|^(2n+1)`` (M, (deg+1)^2); x must avoid the origin."""
     x = np.asarray(x)
     r2 = (x * x).sum(axis=1)
-    n = degrees(deg)
-    return regular(x, deg) / np.sqrt(r2)[:, None] ** (2 * n + 1)[None, :]
+    inv_r2 = 1.0 / r2
+    scale = np.empty((x.shape[0], int(deg) + 1), dtype=inv_r2.dtype)       # |x|^-(2n+1), by products (no pow)
+    scale[:, 0] = 1.0 / np.sqrt(r2)
+    for n in range(1, int(deg) + 1):
+        scale[:, n] = scale[:, n - 1] * inv_r2
+    return regular(x, deg) * scale[:, degrees(deg)]
 
 
 def gradient(fn, x: np.ndarray, deg: int) -> tuple[np.ndarray, np.ndarray]:

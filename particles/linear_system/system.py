@@ -32,6 +32,10 @@ __all__ = ["TractionSystem", "ConvergenceError", "SOLVERS", "make_system", "mobi
 
 #: solvers of the induced part: dense LU, Jacobi (the paper's iteration, block diagonal), conjugate gradients
 SOLVERS = ("auto", "direct", "jacobi", "krylov")
+#: 'auto' assembles and factorises the dense induced part up to this many spheres (unbounded fluid): the assembly
+#: is one Python-level closed-form block per pair, the Krylov action is compiled. Measured (order 6, residual
+#: 1e-12, load ~1): N = 4: direct 0.05 s, krylov 0.13 s; N = 10: 4.9 s vs 0.19 s; N = 20: 24 s vs 0.59 s.
+DIRECT_MAX_SPHERES = 4
 #: degree of the one-body slip densities (modes up to 4a have irreps J <= 4, components up to degree J + 1)
 ONE_BODY_DEG = 5
 
@@ -239,8 +243,8 @@ class TractionSystem:
         """Rigid-body motion (N, 3), (N, 3) and the rotated coefficients (N, S_big) of the mobility problem.
 
         ``solver``: 'direct' (Cholesky of the dense induced part), 'jacobi' (the paper's block iteration), 'krylov'
-        (conjugate gradients preconditioned by the self blocks, matrix free) or 'auto' (direct up to 3000 unknowns,
-        else krylov); iterative solves stop at relative residual ``tol`` and raise :class:`ConvergenceError` beyond
+        (conjugate gradients preconditioned by the self blocks, matrix free) or 'auto' (direct up to
+        :data:`DIRECT_MAX_SPHERES` spheres, or with images, and up to 3000 unknowns; else krylov); iterative solves stop at relative residual ``tol`` and raise :class:`ConvergenceError` beyond
         ``maxiter`` iterations with the residual reached. ``self.iterations`` holds the count.
         """
         if solver not in SOLVERS:
@@ -271,8 +275,8 @@ class TractionSystem:
         bnorm = np.linalg.norm(rhs)
         if bnorm == 0.0:
             return np.zeros_like(rhs)
-        if solver == "auto":
-            solver = "direct" if n * m <= 3000 else "krylov"
+        if solver == "auto":  # dense assembly costs a Python-level block per pair: only for a few spheres
+            solver = "direct" if (n <= DIRECT_MAX_SPHERES or self.image is not None) and n * m <= 3000 else "krylov"
         if solver == "direct":
             if self._chol is None:
                 self._chol = sla.cho_factor(self._assemble())
@@ -324,9 +328,9 @@ class TractionSystem:
         ok = ~inside
         for j in range(self.n):
             raw = self.big.rot @ coef[j]
-            uu, pp = op.field(self.big.dens, self.b, self.eta, pts[ok] - self.pos[j])
-            u[ok] += uu @ raw
-            p[ok] += pp @ raw
+            uu, pp = op.field_values(self.big.dens, self.b, self.eta, pts[ok] - self.pos[j], raw)
+            u[ok] += uu
+            p[ok] += pp
             if self.image is not None:
                 from .images import image_field, image_pressure
 

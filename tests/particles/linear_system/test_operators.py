@@ -94,3 +94,16 @@ def test_pair_blocks_are_reciprocal_and_converged():
     deg = op.pair_quadrature_degree(4, 4, np.linalg.norm(offset), B)
     finer = op.pair_block(4, dens, B, ETA, offset, exact_degree=deg + 20)
     assert np.abs(aij - finer).max() < 1e-14 * np.abs(aij).max()
+
+
+def test_field_values_contract_the_coefficients_first():
+    """field_values(x, c) = field(x) @ c (outside and inside, in chunks smaller than the point count)."""
+    rng = np.random.default_rng(4)
+    dens = op.Density(6)
+    c = rng.normal(size=dens.size)
+    x = rng.normal(size=(400, 3)) * 3
+    for pts, interior in ((x[np.linalg.norm(x, axis=1) > 1], False), (rng.uniform(-0.55, 0.55, (300, 3)), True)):
+        u, p = op.field(dens, 1.0, 0.3, pts, interior=interior)
+        u2, p2 = op.field_values(dens, 1.0, 0.3, pts, c, interior=interior, chunk=97)
+        np.testing.assert_allclose(u2, u @ c, rtol=0, atol=1e-14 * np.abs(u @ c).max())
+        np.testing.assert_allclose(p2, p @ c, rtol=0, atol=1e-14 * np.abs(p @ c).max())
