@@ -4,15 +4,15 @@ Public objects: :class:`Geometry` (the protocol and registry of fluid geometries
 :class:`Unbounded` (the unbounded fluid with all many-body operators), the plane boundaries
 :class:`FreeSurface`, :class:`Wall`, :class:`FluidInterface` (:mod:`particles.plane`),
 :class:`SlipModes` (irreducible slip tensors), and the modules :mod:`particles.harmonics`,
-:mod:`particles.quadrature`, :mod:`particles.greens`.
+:mod:`particles.quadrature`, :mod:`particles.greens`, :mod:`particles.stress` (the suspension stress).
 """
 
-from . import configurations, exact, fields, geometry, greens, harmonics, quadrature
+from . import configurations, exact, fields, geometry, greens, harmonics, quadrature, stress
 from .errors import ConfigurationError, OverlapError
 from .geometry import Geometry
 from .modes import ACTIVE_MODES, MODES, SlipModes
 from .unbounded import Unbounded, precompile
 from .plane import FluidInterface, FreeSurface, Wall
 
-__all__ = ["Geometry", "Unbounded", "FreeSurface", "Wall", "FluidInterface", "precompile", "SlipModes", "MODES", "ACTIVE_MODES", "ConfigurationError", "OverlapError", "configurations", "exact", "fields", "geometry", "greens", "harmonics", "quadrature"]
+__all__ = ["Geometry", "Unbounded", "FreeSurface", "Wall", "FluidInterface", "precompile", "SlipModes", "MODES", "ACTIVE_MODES", "ConfigurationError", "OverlapError", "configurations", "exact", "fields", "geometry", "greens", "harmonics", "quadrature", "stress"]
 __version__ = "0.1.0"

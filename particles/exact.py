@@ -33,6 +33,7 @@ __all__ = [
     "SedimentationTail",
     "sedimentation_decay",
     "sedimentation_decay_passive",
+    "aligned_orientation",
 ]
 
 _EPS = np.finfo(float).eps
@@ -376,3 +377,30 @@ def sedimentation_decay(d, D_t, D_r, v0, v_s, *, method: str | None = None) -> S
     else:
         q = brentq(h, q_lo, q_hi, xtol=1e-300, rtol=4 * _EPS, maxiter=500)
     return SedimentationTail(1 / q, ratio(q), q)
+
+
+# --------------------------------------------------------------------------------------------------
+# orientations aligned by a torque (bottom heaviness, a magnetic moment)
+# --------------------------------------------------------------------------------------------------
+def aligned_orientation(x) -> tuple[float, float]:
+    """``(<p_z>, <p_z^2> - 1/3)`` of 3D orientations in the Boltzmann law ``exp(x p_z)``, ``x = T0/kT``.
+
+    The bottom-heavy torque ``T0 p x z_hat`` turns p at ``mu_R T0 (z_hat - p_z p) = -mu_R grad_p U``,
+    ``U = -T0 p_z``, and rotational diffusion is ``D_R = kT mu_R``: the stationary law is ``exp(x p_z)``
+    (Langevin's paramagnet), ``<p_z> = L(x) = coth x - 1/x``, ``<p_z^2> = 1 - 2 L(x)/x``; the orientation tensor is
+    ``<p p - I/3> = q diag(-1/2, -1/2, 1)``, ``q = <p_z^2> - 1/3``. Below |x| = 0.1 from the series
+    ``L = sum_n 2^(2n) B_2n x^(2n-1)/(2n)!`` (Bernoulli numbers; to x^9), so q has no cancellation.
+
+    Raises:
+        ValueError: x not a finite number.
+    """
+    x = float(x)
+    if not math.isfinite(x):
+        raise ValueError(f"x = T0/kT must be a finite number, got {x!r}")
+    if abs(x) < 0.1:
+        c = (1 / 3, -1 / 45, 2 / 945, -1 / 4725, 2 / 93555)  # L = sum c_n x^(2n-1)
+        x2 = x * x
+        lang = x * sum(cn * x2**n for n, cn in enumerate(c))
+        return lang, -2.0 * sum(cn * x2**n for n, cn in enumerate(c) if n > 0)
+    lang = 1.0 / math.tanh(x) - 1.0 / x
+    return lang, 2.0 / 3.0 - 2.0 * lang / x

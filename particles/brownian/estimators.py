@@ -107,7 +107,8 @@ def moments(positions, orientations, centres=None):
     """Per-component and radial moments with standard errors over realizations.
 
     Returns a dict ``name -> (mean, se)`` for ``x2`` (3,), ``x4`` (3,), ``r2``, ``r4``, ``r_dot_p``,
-    ``polar`` (<p>, (3,)), averaged over the particles of each realization first.
+    ``polar`` (<p>, (3,)), ``nematic`` (<p p - I/3>, (3, 3): the orientation tensor of the O(phi) active stress,
+    :func:`particles.stress.dilute_stress`), averaged over the particles of each realization first.
     """
     pos = np.asarray(positions, float)
     ori = np.asarray(orientations, float)
@@ -117,6 +118,7 @@ def moments(positions, orientations, centres=None):
     per = {
         "x2": (pos**2).mean(axis=1), "x4": (pos**4).mean(axis=1), "r2": r2.mean(axis=1), "r4": (r2**2).mean(axis=1),
         "r_dot_p": np.einsum("mna,mna->mn", pos, ori).mean(axis=1), "polar": ori.mean(axis=1),
+        "nematic": np.einsum("mna,mnb->mab", ori, ori) / ori.shape[1] - np.eye(3) / 3,
     }
     m = pos.shape[0]
     return {k: (v.mean(axis=0), v.std(axis=0, ddof=1) / np.sqrt(m) if m > 1 else np.full_like(v.mean(0), np.nan))

@@ -140,6 +140,11 @@ def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht,
                 tlow = ftr
 
 
+
+def _in_plane_nematic(pxx: float, pxy: float) -> np.ndarray:
+    """``<p p> - I/3`` (3, 3) of in-plane orientations from ``<p_x^2>`` and ``<p_x p_y>`` (``<p_y^2> = 1 - <p_x^2>``)."""
+    return np.array([[pxx, pxy, 0.0], [pxy, 1.0 - pxx, 0.0], [0.0, 0.0, 0.0]]) - np.eye(3) / 3
+
 class ABP2D(Model, name="abp2d"):
     """2D active Brownian particles, ``c(x, y, theta, t)`` (module docstring for the equation).
 
@@ -564,7 +569,8 @@ class ABP2D(Model, name="abp2d"):
 
     def moments(self, state, centre=None) -> dict:
         """Mass and moments of a density field about ``centre`` (x, y) (default the origin): ``mass``, ``x2``, ``y2``,
-        ``r2``, ``x4``, ``r_dot_p``, ``polar`` (a pair)."""
+        ``r2``, ``x4``, ``r_dot_p``, ``polar`` (a pair) and the orientation tensor ``nematic`` ``<p p - I/3>`` (3, 3)
+        of the in-plane ``p = (cos theta, sin theta, 0)`` (its zz entry is -1/3)."""
         grid = state.grid
         centre = (0.0, 0.0) if centre is None else centre
         x, y, th = np.meshgrid(*grid.axes_coords, indexing="ij")
@@ -575,7 +581,8 @@ class ABP2D(Model, name="abp2d"):
         px, py = np.cos(th), np.sin(th)
         avg = lambda q: float((w * q).sum() / mass)  # noqa: E731
         return {"mass": float(mass), "x2": avg(x**2), "y2": avg(y**2), "r2": avg(x**2 + y**2), "x4": avg(x**4),
-                "r_dot_p": avg(x * px + y * py), "polar": (avg(px), avg(py))}
+                "r_dot_p": avg(x * px + y * py), "polar": (avg(px), avg(py)),
+                "nematic": _in_plane_nematic(avg(px * px), avg(px * py))}
 
     @staticmethod
     def spatial_grid(grid) -> pde.CartesianGrid:

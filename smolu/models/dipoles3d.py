@@ -422,7 +422,8 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
 
     def moments(self, state) -> dict:
         """``mass``, mean position ``mean_x, mean_y, mean_z``, second moments about the confinement centre
-        ``x2, y2, z2`` and the anisotropy ``z2/x2`` (< 1 oblate, > 1 prolate for p = z_hat)."""
+        ``x2, y2, z2``, the anisotropy ``z2/x2`` (< 1 oblate, > 1 prolate for p = z_hat) and the orientation tensor
+        ``nematic`` ``p p - I/3`` (3, 3; the orientation is fixed)."""
         grid = state.grid
         X = np.meshgrid(*grid.axes_coords, indexing="ij")
         c = self.confinement.centre
@@ -433,7 +434,7 @@ class ConfinedDipoles3D(Model, name="dipoles3d"):
         x2, y2, z2 = (avg(x**2) for x in X2)
         out = {"mass": mass}
         out.update({f"mean_{q}": avg(x) for q, x in zip("xyz", X)})
-        out.update({"x2": x2, "y2": y2, "z2": z2, "anisotropy": z2 / x2})
+        out.update({"x2": x2, "y2": y2, "z2": z2, "anisotropy": z2 / x2, "nematic": np.outer(self.p, self.p) - np.eye(3) / 3})
         return out
 
     def order_fields(self, state) -> dict:

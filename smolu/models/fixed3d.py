@@ -69,12 +69,14 @@ class ABPFixed3D(SparseModel, name="fixed3d"):
         return positions
 
     def moments(self, state) -> dict:
-        """``mass``, the mean position ``mean_x, mean_y, mean_z`` and the variances ``var_x, var_y, var_z``."""
+        """``mass``, the mean position ``mean_x, mean_y, mean_z``, the variances ``var_x, var_y, var_z`` and the
+        orientation tensor ``nematic`` ``p p - I/3`` (3, 3; the orientation is fixed)."""
         mean, var = self.mean_and_variance(state)
         mass = float(state.data.sum() * np.prod(state.grid.discretization))
         out = {"mass": mass}
         out.update({f"mean_{q}": float(m) for q, m in zip("xyz", mean)})
         out.update({f"var_{q}": float(v) for q, v in zip("xyz", var)})
+        out["nematic"] = np.outer(self.p, self.p) - np.eye(3) / 3
         return out
 
     @staticmethod

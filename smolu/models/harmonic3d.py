@@ -836,9 +836,10 @@ class ABPHarmonic3D(Model, name="harmonic3d"):
                 "nematic": pde.Tensor2Field(g, q)}
 
     def moments(self, state, centre=(0.0, 0.0, 0.0)) -> dict:
-        """``mass``, ``x2``, ``y2``, ``z2``, ``r2``, ``x4``, ``r4``, ``r`` (mean |R|), ``r_dot_p`` and the mean
-        orientation ``polar`` (3,) (``<p_z> = polar[2]``), about ``centre``."""
-        rho, pol, _ = self._order_arrays(state)
+        """``mass``, ``x2``, ``y2``, ``z2``, ``r2``, ``x4``, ``r4``, ``r`` (mean |R|), ``r_dot_p``, the mean
+        orientation ``polar`` (3,) (``<p_z> = polar[2]``) and the orientation tensor ``nematic`` ``<p p - I/3>``
+        (3, 3; zero for L = 1), about ``centre``."""
+        rho, pol, q = self._order_arrays(state)
         grid = state.grid
         x, y, z = (q - c0 for q, c0 in zip(np.meshgrid(*grid.axes_coords, indexing="ij"), centre))
         vol = float(np.prod(grid.discretization))
@@ -850,7 +851,7 @@ class ABPHarmonic3D(Model, name="harmonic3d"):
         return {"mass": mass, "x2": avg(x**2), "y2": avg(y**2), "z2": avg(z**2), "r2": avg(r2), "x4": avg(x**4),
                 "r4": avg(r2**2), "r": avg(np.sqrt(r2)),
                 "r_dot_p": float((x * pol[0] + y * pol[1] + z * pol[2]).sum() / mass),
-                "polar": pol.reshape(3, -1).sum(axis=1) / mass}
+                "polar": pol.reshape(3, -1).sum(axis=1) / mass, "nematic": q.reshape(3, 3, -1).sum(axis=2) * vol / mass}
 
     # ------------------------------------------------------------------ states
     def _particle_coords(self, positions, orientations):

@@ -77,6 +77,12 @@ def _turn(w, p) -> np.ndarray:
     return w[..., 0] * p[..., 1] - w[..., 1] * p[..., 0]
 
 
+
+def _axial_nematic(u2: float) -> np.ndarray:
+    """``<p p> - I/3`` (3, 3) of orientations distributed symmetrically about z, from ``<u^2> = <p_z^2>``."""
+    q = u2 - 1.0 / 3.0
+    return np.diag([-q / 2, -q / 2, q])
+
 class ABPHeight3D(SparseModel, name="height3d"):
     """Axisymmetric 3D ABPs ``c(z, u)`` (module docstring).
 
@@ -255,12 +261,14 @@ class ABPHeight3D(SparseModel, name="height3d"):
         return rho, (field.data @ u) * hu / rho
 
     def moments(self, state) -> dict:
-        """``mass``, mean height ``z``, ``z2`` = <z^2>, mean polar order ``polar_z`` = <u>."""
+        """``mass``, mean height ``z``, ``z2`` = <z^2>, mean polar order ``polar_z`` = <u>, and the orientation
+        tensor ``nematic`` ``<p p - I/3>`` (3, 3) of the axisymmetric density: ``Q_zz = <u^2> - 1/3``,
+        ``Q_xx = Q_yy = -Q_zz/2``."""
         z, u = np.meshgrid(*state.grid.axes_coords, indexing="ij")
         w = state.data * float(np.prod(state.grid.discretization))
         m = float(w.sum())
         return {"mass": m, "z": float((w * z).sum() / m), "z2": float((w * z**2).sum() / m),
-                "polar_z": float((w * u).sum() / m)}
+                "polar_z": float((w * u).sum() / m), "nematic": _axial_nematic(float((w * u * u).sum() / m))}
 
     def order_fields(self, state) -> dict:
         """On the z grid: ``density`` ``rho(z) = Int c du`` and ``polarisation`` ``P_z = Int u c du`` (1 component)."""

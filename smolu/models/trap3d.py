@@ -115,22 +115,28 @@ class ABPTrap3D(SparseModel, name="trap3d"):
         return r**2 * np.exp(-r**2 / (2 * width**2))
 
     def moments(self, state) -> dict:
-        """``<r^2>``, ``<r^4>``, ``<x^2> = <r^2>/3``, ``<x^4> = <r^4>/5``, ``<r.p> = <r u>``, ``mass``."""
+        """``<r^2>``, ``<r^4>``, ``<x^2> = <r^2>/3``, ``<x^4> = <r^4>/5``, ``<r.p> = <r u>``, ``mass``, the
+        orientation tensor ``nematic`` ``<p p - I/3>`` (3, 3) in the lab frame (zero: the reduced density is the
+        average over the joint rotations of R and p) and ``nematic_radial`` ``<u^2 - 1/3>``
+        (``= <R_hat . (p p - I/3) . R_hat>``, the radial part that is not zero: swimmers at the rim point out)."""
         r, u = np.meshgrid(*state.grid.axes_coords, indexing="ij")
         w = state.data * float(np.prod(state.grid.discretization))
         m = w.sum()
         r2 = float((w * r**2).sum() / m)
         r4 = float((w * r**4).sum() / m)
-        return {"mass": float(m), "r2": r2, "r4": r4, "x2": r2 / 3, "x4": r4 / 5, "r_dot_p": float((w * r * u).sum() / m)}
+        return {"mass": float(m), "r2": r2, "r4": r4, "x2": r2 / 3, "x4": r4 / 5, "r_dot_p": float((w * r * u).sum() / m),
+                "nematic": np.zeros((3, 3)), "nematic_radial": float((w * (u * u - 1.0 / 3.0)).sum() / m)}
 
     def order_fields(self, state) -> dict:
-        """On the r grid: ``density`` ``rho(r) = Int rho du`` (per unit r) and the radial ``polarisation``
-        ``Int u rho du`` (1 component)."""
+        """On the r grid: ``density`` ``rho(r) = Int rho du`` (per unit r), the radial ``polarisation``
+        ``Int u rho du`` (1 component) and ``nematic_radial`` ``Int (u^2 - 1/3) rho du`` (the radial part
+        ``R_hat . Q . R_hat`` of the orientation tensor ``Q = Int (p p - I/3) c dp`` per unit r)."""
         g = pde.CartesianGrid([state.grid.axes_bounds[0]], [state.grid.shape[0]])
         hu = state.grid.discretization[1]
         u = state.grid.axes_coords[1]
         return {"density": pde.ScalarField(g, state.data.sum(axis=1) * hu),
-                "polarisation": pde.VectorField(g, ((state.data @ u) * hu)[None])}
+                "polarisation": pde.VectorField(g, ((state.data @ u) * hu)[None]),
+                "nematic_radial": pde.ScalarField(g, (state.data @ (u * u - 1.0 / 3.0)) * hu)}
 
     @property
     def expressions(self):

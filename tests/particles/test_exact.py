@@ -14,6 +14,7 @@ from scipy.integrate import quad
 from scipy.special import eval_legendre, roots_legendre
 
 from particles.exact import (
+    aligned_orientation,
     SedimentationTail,
     angular_ground_eigenvalue,
     msd_free,
@@ -448,3 +449,17 @@ def test_other_bad_input_raises():
             angular_ground_eigenvalue(1.0, 3, n_modes=bad)
     with pytest.raises(ValueError, match="beta"):
         angular_ground_eigenvalue(math.nan, 2)
+
+
+@pytest.mark.parametrize("x", [-7.0, -1.5, -0.05, 1e-3, 0.0999, 0.1001, 0.5, 2.0, 30.0])
+def test_aligned_orientation_is_the_boltzmann_average_of_exp_x_pz(x):
+    """<p_z> and <p_z^2> - 1/3 in exp(x p_z) by quadrature over u = p_z (the measure on the sphere is du dphi);
+    the small-|x| series and the closed form meet at |x| = 0.1."""
+    w = lambda f: quad(lambda u: f(u) * math.exp(x * u), -1, 1, epsabs=0, epsrel=1e-13)[0]  # noqa: E731
+    z = w(lambda u: 1.0)
+    polar, q = aligned_orientation(x)
+    assert polar == pytest.approx(w(lambda u: u) / z, rel=1e-10)
+    assert q == pytest.approx(w(lambda u: u * u - 1 / 3) / z, rel=1e-9)
+    assert aligned_orientation(-x) == pytest.approx((-polar, q), rel=1e-15)
+    with pytest.raises(ValueError, match="x = T0/kT"):
+        aligned_orientation(np.inf)

@@ -17,6 +17,7 @@ import pytest
 import particles
 import particles.fields as F
 import smolu.models
+from particles.brownian.estimators import moments
 from smolu.models import base
 from smolu.numerics.fv import flux_matrix
 
@@ -326,6 +327,43 @@ def test_initial_states_have_unit_mass(name, rng):
         eq.initial_state(grid, "delta")
     with pytest.raises(ValueError, match="needs positions"):
         eq.initial_state(grid, "ensemble")
+
+
+@pytest.mark.parametrize("name", smolu.models.names())
+def test_nematic_moment_is_the_particles_orientation_tensor(name, rng):
+    """``moments(state)["nematic"]`` of the histogram of particles is their ``<p p - I/3>`` (the orientation tensor of
+    the O(phi) active stress, particles.stress.dilute_stress), up to the binning of the orientation (a particle
+    moves by at most half a cell: |dQ| <= h_theta/2 in theta, <= h_u in u); exact where the orientation is fixed
+    (fixed3d, dipoles3d: p p - I/3 of the model's p) or expanded in harmonics (harmonic3d, L = 2)."""
+    eq = _model(name)
+    fine = {"abp2d": (6, 6, 256), "height3d": (8, 256), "trap3d": (8, 256)}
+    grid = _grid(name, fine.get(name))
+    pos, ori = _sample(grid, eq.n_spatial, rng)
+    bias = {"abp2d": np.array([2.0, 1.0, 0.0]), "height3d": np.array([0.0, 0.0, 2.0])}
+    ori = ori + (2 * pos / np.linalg.norm(pos, axis=1, keepdims=True) if name == "trap3d"
+                 else bias.get(name, np.array([1.8, 1.0, 1.4])))
+    ori /= np.linalg.norm(ori, axis=1, keepdims=True)
+    mom = eq.moments(eq.initial_state(grid, "ensemble", positions=pos, orientations=ori))
+    q = np.asarray(mom["nematic"])
+    assert q.shape == (3, 3)
+    np.testing.assert_allclose(q, q.T, atol=1e-14)
+    assert abs(np.trace(q)) < 1e-14
+    want = moments(pos[None], ori[None])["nematic"][0]
+    tol = 1e-12
+    if name in ("fixed3d", "dipoles3d"):
+        want = np.outer(eq.p, eq.p) - np.eye(3) / 3
+    elif name == "height3d":  # axisymmetric about z: the particles' Q averaged over rotations about z
+        qzz = want[2, 2]
+        want, tol = np.diag([-qzz / 2, -qzz / 2, qzz]), grid.discretization[1]
+    elif name == "trap3d":  # isotropic in the lab frame; the radial part is kept
+        u = np.einsum("na,na->n", pos, ori) / np.linalg.norm(pos, axis=1)
+        assert mom["nematic_radial"] == pytest.approx(np.mean(u**2 - 1 / 3), abs=grid.discretization[1])
+        assert abs(mom["nematic_radial"]) > 5 * grid.discretization[1]  # the biased sample is not isotropic
+        want = np.zeros((3, 3))
+    elif name == "abp2d":
+        tol = grid.discretization[2] / 2
+    assert np.abs(want).max() > 10 * tol or name == "trap3d"
+    np.testing.assert_allclose(q, want, atol=tol)
 
 
 # ---------------------------------------------------------------------------------------------- time
