@@ -418,6 +418,63 @@ class Unbounded(Geometry, name="unbounded"):
             total += self._pair_dissipation_2s(pos, e2)
         return total
 
+    def volume_dissipation(self, positions, forces=None, torques=None, modes=None, order=None, *, n_radial: int = 40,
+                           n_theta: int = 32, sharpness: float = 12.0, step: float = 1e-4) -> float:
+        """The viscous dissipation ``Int 2 eta e:e dV`` over the fluid by quadrature [force velocity]: an independent
+        check of :meth:`dissipation` (equal for an exact Stokes flow; with ``order`` the flow of the linear system's
+        solution, :meth:`flow`).
+
+        The fluid is split among the spheres by the partition of unity ``w_i = d_i^-q / sum_j d_j^-q`` (d_j the
+        distance to centre j, q = ``sharpness``); sphere i's share is integrated in spherical coordinates about
+        R_i, ``r = b/t`` with ``n_radial`` Gauss-Legendre nodes in t in (0, 1) (the r^-4 tail of a Stokeslet's
+        e:e becomes a polynomial in t) times :func:`particles.quadrature.sphere_quadrature` (``n_theta``,
+        ``2 n_theta``); points inside another sphere carry no fluid. The strain rate is the central difference of
+        the flow with ``step`` [length] (error ~ step^2).
+        """
+        from .quadrature import sphere_quadrature
+
+        pos, f, t, modes = self._config(positions, forces, torques, modes)
+        b, eta, n = self.radius, self.viscosity, pos.shape[0]
+        for name, val, low in (("n_radial", n_radial, 2), ("n_theta", n_theta, 2)):
+            if int(val) != val or val < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {val!r}")
+        q = _v.positive_scalar(sharpness, "sharpness")
+        h = _v.positive_scalar(step, "step")
+        if h >= 0.1 * b:
+            raise ValueError(f"step must be < 0.1 b = {0.1 * b:g} (central differences of the flow), got {step!r}")
+        if order is None:
+            def flow(x):
+                return self._fields(x, pos, f, t, modes)[0]
+        else:
+            system = self.traction_system(pos, order)
+            _, _, coef = system.solve(np.zeros((n, 3)) if f is None else f, np.zeros((n, 3)) if t is None else t,
+                                      None if modes is None else modes.slip)
+
+            def flow(x):
+                return system.fields(x, coef)[0]
+        tn, tw = np.polynomial.legendre.leggauss(int(n_radial))
+        tn, tw = 0.5 * (tn + 1), 0.5 * tw
+        dirs, dw = sphere_quadrature(int(n_theta))
+        r = b / tn
+        total = 0.0
+        for i in range(n):
+            x = (pos[i] + r[:, None, None] * dirs[None]).reshape(-1, 3)
+            wq = (tw * b**3 / tn**4)[:, None] * dw[None]                       # r^2 dr dOmega = b^3/t^4 dt dOmega
+            d = np.linalg.norm(x[:, None, :] - pos[None], axis=2)                # (P, N)
+            fluid = np.all(d >= b * (1 - 1e-12), axis=1)
+            with np.errstate(over="ignore"):
+                inv = (b / np.maximum(d, b)) ** q
+            share = inv[:, i] / inv.sum(axis=1)
+            xs = x[fluid]
+            grad = np.empty((len(xs), 3, 3))
+            for a in range(3):
+                dx = np.zeros(3)
+                dx[a] = h
+                grad[:, :, a] = (flow(xs + dx) - flow(xs - dx)) / (2 * h)
+            e = 0.5 * (grad + grad.transpose(0, 2, 1))
+            total += float(np.sum(wq.ravel()[fluid] * share[fluid] * 2 * eta * np.einsum("pab,pab->p", e, e)))
+        return total
+
     def _pair_dissipation_2s(self, pos, e2) -> float:
         b, eta = self.radius, self.viscosity
         total = 0.0

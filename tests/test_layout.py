@@ -10,6 +10,8 @@ import subprocess
 import sys
 import tokenize
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
@@ -133,6 +135,33 @@ def test_linear_trap_lattice_example_finds_stable_rest_states(tmp_path):
     away = [s for s in lines if "pointing away" in s]
     assert len(away) == 3 and all("(unstable)" in s for s in away)
     assert "(along the line)" in [s for s in lines if s.strip().startswith("draw 0")][0]
+
+
+@pytest.mark.slow
+def test_triangle_of_traps_example_finds_the_limit_cycle(tmp_path):
+    """The triangle's limit cycle: the pair turns once round in opposite senses per period, the apex not at all; the
+    orbit returns to itself and is the mirror image of itself half a period later; the dissipation dips below and
+    rises above three isolated colloids', the order-4 values converged, the superposition within 1 %."""
+    script = ROOT / "examples" / "trap_lattice_triangle.py"
+    out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--quick"], capture_output=True,
+                         text=True, timeout=900, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "trap_lattice_triangle.png").stat().st_size > 10_000
+    lines = (tmp_path / "trap_lattice_triangle.txt").read_text().splitlines()
+    ret = [s for s in lines if s.startswith("limit cycle")][0]
+    assert float(ret.split("of the orbit size")[0].split(", ")[-1]) < 1e-8
+    turns = [s for s in lines if s.startswith("turns per period")][0]
+    apex, up, down = (float(turns.split(k)[1].split(",")[0].split(";")[0]) for k in ("apex ", "up ", "down "))
+    assert abs(apex) < 1e-3 and abs(up + 1) < 1e-3 and abs(down - 1) < 1e-3
+    sym = [s for s in lines if s.startswith("mirror symmetry")][0]
+    assert float(sym.split("half-period shift ")[1].split()[0]) < 1e-6
+    e = [s for s in lines if s.startswith("E/(3 E0) over a period")][0]
+    lo, hi = float(e.split("min ")[1].split()[0]), float(e.split("max ")[1].split()[0])
+    assert lo < 0.95 and hi > 1.05 and float(e.split("largest difference ")[1]) < 0.01
+    for s in [s for s in lines if "vs order" in s]:
+        vals = dict(kv.split(": ") for kv in s.split("vs order: ")[1].split(", "))
+        assert abs(float(vals["4"]) - float(vals["8"])) < 1e-6
+    assert float([s for s in lines if s.startswith("corr(E")][0].split("= ")[1]) < -0.5
 
 
 def test_main_job_example_runs_and_agrees(tmp_path):

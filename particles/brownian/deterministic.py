@@ -17,7 +17,7 @@ from .. import _validate as _v
 from ..modes import SlipModes
 from ..unbounded import Unbounded
 
-__all__ = ["Trajectory", "integrate_deterministic", "rest_state", "linearization"]
+__all__ = ["Trajectory", "integrate_deterministic", "rest_state", "linearization", "LimitCycle", "limit_cycle"]
 
 
 @dataclasses.dataclass
@@ -165,6 +165,99 @@ def linearization(geometry, positions, orientations, *, v0: float = 0.0, omega: 
     rhs = _right_hand_side(geometry, pos.shape[0], v0, omega, slip, fields)
     J = _Tangent(rhs, pos, ori).jacobian(np.zeros(5 * pos.shape[0]), h)
     return J, np.linalg.eigvals(J)
+
+
+@dataclasses.dataclass
+class LimitCycle:
+    """A periodic orbit found by :func:`limit_cycle`: ``period`` [time], the state on the Poincare section
+    (``positions``, ``orientations`` (N, 3)), the successive periods and return distances (relative to the orbit's
+    size, ``max - min`` of the state over the last return) of the section crossings after the transient, and one
+    period sampled at ``n_samples`` times (:class:`Trajectory`)."""
+
+    period: float
+    positions: np.ndarray
+    orientations: np.ndarray
+    periods: np.ndarray
+    returns: np.ndarray
+    trajectory: Trajectory
+
+    @property
+    def return_error(self) -> float:
+        """The last return distance (relative): a converged attracting cycle gives round-off."""
+        return float(self.returns[-1])
+
+
+def limit_cycle(geometry, positions, orientations, *, particle: int, t_transient: float, v0: float = 0.0,
+                omega: float = 0.0, slip: dict | None = None, fields=None, angle: float = 0.0, returns: int = 3,
+                t_max: float | None = None, n_samples: int = 401, rtol: float = 1e-11,
+                atol: float = 1e-13) -> LimitCycle:
+    """The periodic orbit the in-plane (z = 0) motion settles on: integrate for ``t_transient``, then follow the
+    crossings of the Poincare section ``theta_particle = angle`` (in-plane angle of p of one ``particle``, crossed in
+    the sense the particle turns) for ``returns`` returns; the period is the last interval, and one period from the
+    last crossing is sampled at ``n_samples`` times. Time-independent fields only.
+
+    Raises:
+        ValueError: particle out of range, non-positive times or counts, time-dependent fields.
+        RuntimeError: fewer than ``returns + 1`` crossings within ``t_max`` after the transient (default: ``returns +
+            2`` turns at the particle's mean rate over the transient's second half): the motion came to rest or does
+            not turn the particle round (the crossings found are named).
+    """
+    pos = _v.positions(positions)
+    ori = _v.array(orientations, "orientations", pos.shape)
+    ori = ori / np.linalg.norm(ori, axis=1, keepdims=True)
+    n = pos.shape[0]
+    if int(particle) != particle or not 0 <= particle < n:
+        raise ValueError(f"particle must be an index in 0..{n - 1}, got {particle!r}")
+    for name, val in (("t_transient", t_transient), ("returns", returns), ("n_samples", n_samples)):
+        if not (np.isfinite(float(val)) and float(val) > 0):
+            raise ValueError(f"{name} must be positive, got {val!r}")
+    if int(returns) != returns or int(n_samples) != n_samples or n_samples < 2:
+        raise ValueError(f"returns and n_samples must be integers (n_samples >= 2), got {returns!r}, {n_samples!r}")
+    if getattr(fields, "time_dependent", False):
+        raise ValueError("limit_cycle needs time-independent fields")
+    if t_max is not None:
+        t_max = _v.positive_scalar(t_max, "t_max")
+    rhs = _right_hand_side(geometry, n, v0, omega, slip, fields)
+    y0 = np.concatenate([pos.ravel(), ori.ravel()])
+    sol = solve_ivp(rhs, (0.0, float(t_transient)), y0, rtol=rtol, atol=atol,
+                    t_eval=np.linspace(0.5 * float(t_transient), float(t_transient), 201))
+    if not sol.success:
+        raise RuntimeError(f"solve_ivp failed in the transient: {sol.message}")
+    i = 3 * n + 3 * int(particle)
+    th = np.unwrap(np.arctan2(sol.y[i + 1], sol.y[i]))
+    sense = 1.0 if th[-1] >= th[0] else -1.0
+    if t_max is None:  # (returns + 2) turns at the rate of the transient's second half
+        turned = abs(th[-1] - th[0])
+        if turned < 0.5:
+            raise RuntimeError(f"limit_cycle: particle {particle} turned by {turned:.3g} rad over the second half of the "
+                               f"transient: at rest or not turning round (give t_max to look further)")
+        t_max = (int(returns) + 2) * 2 * np.pi * 0.5 * float(t_transient) / turned
+
+    def section(t, y):
+        return np.sin(np.arctan2(y[i + 1], y[i]) - angle)
+
+    section.direction = sense
+    out = solve_ivp(rhs, (0.0, t_max), sol.y[:, -1], rtol=rtol, atol=atol, events=section)
+    keep = [(t, y) for t, y in zip(out.t_events[0], out.y_events[0])
+            if t > 0 and np.cos(np.arctan2(y[i + 1], y[i]) - angle) > 0]
+    if len(keep) < int(returns) + 1:
+        raise RuntimeError(f"limit_cycle: {len(keep)} crossings of the section theta_{particle} = {angle:g} in "
+                           f"t_max = {t_max:g} after the transient, {int(returns) + 1} needed (at rest, or particle "
+                           f"{particle} does not turn round)")
+    keep = keep[:int(returns) + 1]
+    ts = np.array([t for t, _ in keep])
+    ys = np.array([y for _, y in keep])
+    periods = np.diff(ts)
+    period = float(periods[-1])
+    one = solve_ivp(rhs, (0.0, period), ys[-1], rtol=rtol, atol=atol, t_eval=np.linspace(0.0, period, int(n_samples)))
+    size = float(np.linalg.norm(np.ptp(one.y, axis=1)))
+    rets = np.linalg.norm(np.diff(ys, axis=0), axis=1) / size
+    yy = one.y.T
+    p = yy[:, 3 * n:].reshape(-1, n, 3)
+    traj = Trajectory(one.t, yy[:, :3 * n].reshape(-1, n, 3), p / np.linalg.norm(p, axis=2, keepdims=True), one)
+    p_end = ys[-1, 3 * n:].reshape(n, 3)
+    return LimitCycle(period, ys[-1, :3 * n].reshape(n, 3), p_end / np.linalg.norm(p_end, axis=1, keepdims=True),
+                      periods, rets, traj)
 
 
 _AMP_KEYS = ("vs", "ws", "V2s", "V3t", "V3a", "V3s", "V4a")

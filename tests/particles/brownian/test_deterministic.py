@@ -5,7 +5,7 @@ import pytest
 
 import particles
 from particles import fields as F
-from particles.brownian.deterministic import integrate_deterministic, linearization, rest_state
+from particles.brownian.deterministic import integrate_deterministic, limit_cycle, linearization, rest_state
 
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / 6)
 
@@ -180,3 +180,31 @@ def test_rest_state_reports_a_failed_newton():
     moving = F.HarmonicTraps(2.0, lambda t: np.array([t, 0.0, 0.0]))
     with pytest.raises(ValueError, match="time-independent"):
         rest_state(FLUID, [[1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]], v0=1.0, fields=moving)
+
+
+def test_limit_cycle_of_a_torqued_swimmer_in_a_trap_is_the_exact_circle():
+    """A lone swimmer in a trap (kappa = mu_T k) under a constant torque T about z: p turns at w = mu_R T and the
+    centre runs on the circle R = v0 p/(kappa + i w) (complex in-plane notation): period 2 pi/w, radius
+    v0/sqrt(kappa^2 + w^2), the position lagging p by atan(w/kappa)."""
+    fluid = particles.Unbounded(radius=1.0, viscosity=1 / 6)
+    k, tz, v0 = 0.8, 0.6, 1.0
+    fields = F.HarmonicTraps(k) + F.ConstantTorque((0.0, 0.0, tz))
+    kappa, w = fluid.mu_t * k, fluid.mu_r * tz
+    lc = limit_cycle(fluid, [[0.3, 0.0, 0.0]], [[1.0, 0.0, 0.0]], particle=0, t_transient=20 / kappa, v0=v0,
+                     fields=fields, returns=2, n_samples=50)
+    assert lc.period == pytest.approx(2 * np.pi / w, rel=1e-9)
+    r = lc.trajectory.positions[:, 0]
+    np.testing.assert_allclose(np.linalg.norm(r, axis=1), v0 / np.hypot(kappa, w), rtol=1e-8)
+    np.testing.assert_allclose(r[:, 2], 0.0, atol=1e-12)
+    p = lc.trajectory.orientations[:, 0]
+    lag = np.arctan2(p[:, 1], p[:, 0]) - np.arctan2(r[:, 1], r[:, 0])
+    np.testing.assert_allclose(np.mod(lag, 2 * np.pi), np.arctan2(w, kappa), atol=1e-8)
+    assert lc.return_error < 1e-9 and len(lc.periods) == 2
+    np.testing.assert_allclose(lc.positions[0], r[0], atol=1e-12)
+    with pytest.raises(RuntimeError, match="turned by"):  # without the torque it comes to rest: no cycle
+        limit_cycle(fluid, [[0.3, 0.0, 0.0]], [[1.0, 0.0, 0.0]], particle=0, t_transient=20 / kappa, v0=v0,
+                    fields=F.HarmonicTraps(k))
+    with pytest.raises(ValueError, match="particle must be an index in 0..0"):
+        limit_cycle(fluid, [[0.3, 0.0, 0.0]], [[1.0, 0.0, 0.0]], particle=1, t_transient=1.0, fields=fields)
+    with pytest.raises(ValueError, match="t_transient must be positive"):
+        limit_cycle(fluid, [[0.3, 0.0, 0.0]], [[1.0, 0.0, 0.0]], particle=0, t_transient=0.0, fields=fields)

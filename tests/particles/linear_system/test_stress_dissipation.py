@@ -95,3 +95,23 @@ def test_dissipation_of_two_squirmers_equals_the_field_traction_integral_and_con
     assert abs(out[2][0] - e6) < 1e-2 * e6                           # 8.6559 vs 8.72184 (order 8: 8.72197)
     # today's superposition (leading 2s pair term only) is 1.4 % low here
     assert abs(GEO.dissipation(pos, modes=modes) / e6 - 1) > 5e-3
+
+
+def test_dissipation_is_the_volume_integral_of_2_eta_e_e():
+    """Int 2 eta e:e dV of the flow by quadrature (Unbounded.volume_dissipation): the exact one-body value for a
+    forced, torqued swimmer with every mode to 1e-8 (the central difference of the flow); two swimmers with trap-like
+    forces at order 5 to 5e-5 at a coarse rule (24 x 16 x 32 per sphere; 1.8e-6 at 40 x 32 x 64)."""
+    rng = np.random.default_rng(5)
+    geo = P.Unbounded(1.0, 1 / 6)
+    m1 = _modes(rng, 1)
+    f1, t1 = np.array([[0.3, -0.2, 0.5]]), np.array([[0.1, 0.4, -0.3]])
+    e1 = geo.dissipation(np.zeros((1, 3)), f1, t1, m1)
+    assert np.isclose(geo.volume_dissipation(np.zeros((1, 3)), f1, t1, m1, n_radial=24, n_theta=16), e1, rtol=1e-8)
+    pos = np.array([[0.0, 0.0, 0.0], [4.5, 1.0, 0.5]])
+    m2 = P.SlipModes.uniaxial(np.array([[1.0, 0, 0], [0.6, 0.8, 0]]), vs=1, V2s=0.3, V3t=0.5, V3a=0.2, V4a=0.3)
+    f2 = np.array([[0.3, -0.2, 0.1], [0.0, 0.4, 0.0]])
+    e2 = geo.dissipation(pos, forces=f2, modes=m2, order=5)
+    assert np.isclose(geo.volume_dissipation(pos, forces=f2, modes=m2, order=5, n_radial=24, n_theta=16), e2,
+                      rtol=1.5e-4)
+    with np.testing.assert_raises_regex(ValueError, "step must be < 0.1 b"):
+        geo.volume_dissipation(pos, forces=f2, order=2, step=0.5)
