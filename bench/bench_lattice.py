@@ -8,6 +8,11 @@ difference of the final states (same solver, same tolerances: only round-off dif
 Setup: b = 1, eta = 1/6, k = 2, vs = 1, V2s = 0.3, V3t = 0.5, spacing 8 b, all p along x at R* = 6 pi eta b vs/k
 from the trap centres (the rest state without hydrodynamics), rtol 1e-8, atol 1e-10 (solve_ivp RK45).
 
+With noise (kT = 0.01, dt = 0.01, 64 realizations): the cost per realization-step of the compiled monolayer path
+with one trap per particle, the slip modes' pair terms and a WCA repulsion (the trap lattice), against the same
+compiled path for 9 spheres in one trap without slip modes (the issue's yardstick: "at the compiled monolayer path's
+cost per realization-step or better") and the Python-level 3D hydrodynamic kind (Cholesky noise), same run.
+
 Run:  python bench/bench_lattice.py [--reps R]
 """
 
@@ -67,7 +72,41 @@ def main(argv):
               f"{best['rigid_body_motion']:.2f} s (median {med['rigid_body_motion']:.2f}): "
               f"{best['rigid_body_motion'] / best['compiled']:.1f}x; rhs calls {trc.solution.nfev} / "
               f"{trp.solution.nfev}; final states differ by {diff:.1e}")
+    noisy(fluid, traps, pos0, p0, vs, reps)
     print("load average:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
+
+
+def noisy(fluid, traps, pos0, p0, vs, reps):
+    from particles.brownian.hydro import make_hydrodynamic_integrator
+    from particles.brownian.monolayer import make_monolayer_integrator
+
+    m, steps, kT, dt = 64, 400, 0.01, 0.01
+    paths = {"lattice (compiled, slip + 9 traps + WCA)":
+             make_monolayer_integrator(fluid, kT=kT, dt=dt, v0=vs, slip=dict(V2s=0.3, V3t=0.5),
+                                       fields=traps + F.WCA(1.0, 2.2)),
+             "monolayer (compiled, one trap, no slip)":
+             make_monolayer_integrator(fluid, kT=kT, dt=dt, v0=vs, fields=F.HarmonicTraps(traps.k))}
+    hydro = make_hydrodynamic_integrator(fluid, kT=kT, dt=dt, v0=vs, slip=dict(V2s=0.3, V3t=0.5), fields=traps,
+                                         noise="cholesky")
+    per = {k: [] for k in paths}
+    per["hydrodynamic (Python-level 3D)"] = []
+    for init, step in paths.values():  # compile / load the cache
+        step(init(pos0, p0, realizations=2, seed=0), 2)
+    for _ in range(reps):
+        for name, (init, step) in paths.items():
+            st = init(pos0, p0, realizations=m, seed=1)
+            t0 = time.perf_counter()
+            step(st, steps)
+            per[name].append((time.perf_counter() - t0) / (m * steps))
+        init, step = hydro
+        st = init(pos0, p0, realizations=4, seed=1)
+        t0 = time.perf_counter()
+        step(st, 20)
+        per["hydrodynamic (Python-level 3D)"].append((time.perf_counter() - t0) / (4 * 20))
+    base = min(per["monolayer (compiled, one trap, no slip)"])
+    print(f"with noise (kT = {kT}, dt = {dt}), cost per realization-step, best of {reps}:")
+    for name, v in per.items():
+        print(f"  {name}: {min(v) * 1e6:.2f} us ({min(v) / base:.2f}x the compiled monolayer)")
 
 
 if __name__ == "__main__":

@@ -164,6 +164,29 @@ def test_triangle_of_traps_example_finds_the_limit_cycle(tmp_path):
     assert float([s for s in lines if s.startswith("corr(E")][0].split("= ")[1]) < -0.5
 
 
+@pytest.mark.slow
+def test_noisy_trap_lattice_example_loses_the_synchronisation(tmp_path):
+    """kT = 0 and 1e-10: mirror synchronisation S = 1, the front corners turning at opposite rates; by kT = 0.03
+    (Pe = 140) the noise has destroyed it (S within 3 SE of 0.3 or below)."""
+    script = ROOT / "examples" / "trap_lattice_noise.py"
+    out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--realizations", "8", "--t-end",
+                          "200"], capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "trap_lattice_noise.png").stat().st_size > 10_000
+    rows = {}
+    for s in (tmp_path / "trap_lattice_noise.txt").read_text().splitlines():
+        if s.strip().startswith("kT = "):
+            kT = float(s.split("kT = ")[1].split()[0])
+            S, se = (float(x) for x in s.split("S = ")[1].split(";")[0].split(" +- "))
+            rates = [float(x.split(" +- ")[0]) for x in s.split("rates ")[1].split(" (")[0].split(", ")]
+            rows[kT] = (S, se, rates)
+    for kT in (0.0, 1e-10):
+        S, se, (up, down) = rows[kT]
+        assert S > 1 - 1e-9 and up < -0.01 and abs(up + down) < 1e-6
+    S, se, _ = rows[0.03]
+    assert S - 3 * se < 0.3
+
+
 def test_main_job_example_runs_and_agrees(tmp_path):
     script = ROOT / "examples" / "abp_trap_particles_vs_continuum.py"
     out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--realizations", "20000"],

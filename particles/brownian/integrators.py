@@ -85,8 +85,9 @@ class SimulationError(RuntimeError):
         state: the :class:`EnsembleState` (failing realization unchanged by its failing step, the others
             through the chunk, ``state.step`` advanced by ``n_steps``).
         step (int): absolute index of the failing step. realization (int), particle (int): the first
-            failing realization and its first failing particle. reason (str): ``"nan"``, ``"jump"`` or
-            ``"boundary"`` (a centre would cross the boundary of a non-uniform geometry).
+            failing realization and its first failing particle. reason (str): ``"nan"``, ``"jump"``,
+            ``"boundary"`` (a centre would cross the boundary of a non-uniform geometry) or ``"overlap"`` (two
+            spheres closer than 2b where the kernel has no overlap form: the monolayer's slip pair terms).
     """
 
     def __init__(self, message: str, state, *, step: int | None = None, realization: int | None = None,

@@ -22,7 +22,7 @@ SETUP = {
     "hydrodynamic": dict(field=F.HarmonicTraps(1.0), extra=dict(noise="cholesky"), bad_field="a trap",
                          bad_slip="V5s"),
     "monolayer": dict(field=F.HarmonicTraps(1.0), extra=dict(drift=True), bad_field=F.BottomHeavy(1.0),
-                      bad_slip="V2s"),
+                      bad_slip="V5s"),
     "fixed_orientation": dict(field=F.SphericalConfinement(4.0, 1.0), extra=dict(orientation=(0.0, 0.0, 1.0)),
                               bad_field=F.HarmonicTraps(1.0), bad_slip="V3t"),
 }
@@ -119,10 +119,13 @@ def test_bad_input_names_the_parameter(kind):
 def test_slip_refusal_lists_the_supported_modes():
     with pytest.raises(ValueError, match=r"V3t.*\['V2s', 'V4a'\]"):
         make_integrator("fixed_orientation", FLUID, kT=1.0, dt=1e-3, slip={"V3t": 1.0})
-    with pytest.raises(ValueError, match="cannot carry mode 'V2s'.*no slip modes"):
-        make_integrator("monolayer", FLUID, kT=1.0, dt=1e-3, slip={"V2s": 1.0})
-    with pytest.raises(ValueError, match="fields:.*supported: HarmonicTraps with one centre"):
-        make_integrator("monolayer", FLUID, kT=1.0, dt=1e-3, fields=F.HarmonicTraps(1.0, [[0, 0, 0], [1.0, 0, 0]]))
+    with pytest.raises(ValueError, match="unknown mode 'V5s'"):
+        make_integrator("monolayer", FLUID, kT=1.0, dt=1e-3, slip={"V5s": 1.0})
+    with pytest.raises(ValueError, match="fields:.*supported: HarmonicTraps with one centre or one per particle"):
+        make_integrator("monolayer", FLUID, kT=1.0, dt=1e-3, fields=F.BottomHeavy(1.0))
+    init, _ = make_integrator("monolayer", FLUID, kT=1.0, dt=1e-3, fields=F.HarmonicTraps(1.0, [[0, 0, 0], [4.0, 0, 0]]))
+    with pytest.raises(ValueError, match="one trap per particle, got 2 traps for 3 particles"):
+        init(np.array([[0, 0, 0], [4.0, 0, 0], [8.0, 0, 0]]), np.tile([1.0, 0, 0], (3, 1)), realizations=2)
     with pytest.raises(ValueError, match="fields:.*supported: SphericalConfinement"):
         make_integrator("fixed_orientation", FLUID, kT=1.0, dt=1e-3, fields=F.ConstantForce([1.0, 0, 0]))
 

@@ -100,3 +100,74 @@ def test_bad_input():
     with pytest.raises(SimulationError, match="max_jump"):
         step(st, 1)
     assert np.array_equal(st.positions, before)  # nothing of the failing step applied
+
+
+# ---------------------------------------------------------------------------------------------- trap lattices
+ETA6 = particles.Unbounded(radius=1.0, viscosity=1 / 6)
+LATTICE = Fl.HarmonicTraps.square(2.0, 3, 3, spacing=8.0)
+SLIP = dict(V2s=0.3, V3t=0.5)
+
+
+def _lattice_start(seed=0, spread=np.pi):
+    th = np.random.default_rng(seed).uniform(-spread, spread, 9)
+    p = np.stack([np.cos(th), np.sin(th), np.zeros(9)], 1)
+    return LATTICE.centres + (np.pi / 2) * p, p  # R* = 6 pi eta b vs/k = pi/2
+
+
+def test_trap_lattice_step_is_the_deterministic_right_hand_side():
+    """kT = 0, one Euler step of the 3x3 lattice with slip: R + dt V and theta + dt Omega_z of rigid_body_motion."""
+    pos, ori = _lattice_start()
+    dt = 0.01
+    init, step = make_monolayer_integrator(ETA6, kT=0.0, dt=dt, v0=1.0, slip=SLIP, fields=LATTICE)
+    st = step(init(pos, ori, realizations=2, seed=1), 1)
+    f, t = LATTICE.forces_torques(pos, ori)
+    V, W = ETA6.rigid_body_motion(pos, f, t, particles.SlipModes.uniaxial(ori, vs=1.0, **SLIP))
+    np.testing.assert_allclose(st.positions[1], pos + dt * V, rtol=0, atol=1e-14)
+    dth = np.angle(np.exp(1j * (np.arctan2(st.orientations[1, :, 1], st.orientations[1, :, 0])
+                                - np.arctan2(ori[:, 1], ori[:, 0]))))
+    np.testing.assert_allclose(dth, dt * W[:, 2], rtol=0, atol=1e-14)
+    assert np.abs(W[:, 2]).max() > 1e-3  # the slip modes' pair torques turn them
+
+
+def test_trap_lattice_at_vanishing_noise_follows_the_deterministic_orbit():
+    """kT -> 0: the ensemble follows integrate_deterministic's orbit of the 3x3 lattice, with the Euler error of
+    first order in dt (halving dt halves it)."""
+    from particles.brownian.deterministic import integrate_deterministic
+
+    pos, ori = _lattice_start(3, spread=0.5)  # near the paper's start (every p along x): no collisions
+    t_end = 40.0
+    ref = integrate_deterministic(ETA6, pos, ori, (0, t_end), fields=LATTICE, v0=1.0, slip=SLIP, rtol=1e-11,
+                                  atol=1e-13)
+    errs = []
+    for dt in (0.02, 0.01):
+        init, step = make_monolayer_integrator(ETA6, kT=1e-14, dt=dt, v0=1.0, slip=SLIP, fields=LATTICE)
+        st = step(init(pos, ori, realizations=2, seed=2), int(round(t_end / dt)))
+        errs.append(np.abs(st.positions - ref.positions[-1]).max())
+    assert errs[1] < 1e-4 and 1.7 < errs[0] / errs[1] < 2.3  # 3.7e-5 at dt = 0.01, the orbit moving 1.1 b
+
+
+def test_one_swimmer_through_the_lattice_path_has_the_exact_trap_moments():
+    """A lone swimmer (its V2s has no one-body effect, but takes the lattice path): <r^2> of the 2D ABP in a trap
+    (particles.exact.trap_moments) within 4 SE -- the lattice path's noise and drift."""
+    from particles.exact import trap_moments
+
+    kT, k, v0 = 0.5, 1.0, 1.0
+    init, step = make_monolayer_integrator(ETA6, kT=kT, dt=0.01, v0=v0, slip={"V2s": 0.3},
+                                           fields=Fl.HarmonicTraps(k, [[0.0, 0.0, 0.0]]))
+    st = step(init(np.zeros((1, 3)), np.array([[1.0, 0, 0]]), realizations=2000, seed=5), 1500)
+    r2s = []
+    for _ in range(4):
+        st = step(st, 250)
+        r2s.append((st.positions[:, 0, :2] ** 2).sum(axis=1))
+    r2 = np.array(r2s).mean(axis=0)
+    want = trap_moments(2, kT * ETA6.mu_t, kT * ETA6.mu_r, v0, ETA6.mu_t * k)["r2"]
+    assert abs(r2.mean() - want) < 4 * r2.std(ddof=1) / np.sqrt(len(r2))
+
+
+def test_trap_lattice_overlap_is_a_named_failure():
+    traps = Fl.HarmonicTraps(1.0, [[0.0, 0, 0], [1.8, 0, 0]])
+    init, step = make_monolayer_integrator(ETA6, kT=0.0, dt=0.01, v0=1.0, slip=SLIP, fields=traps)
+    st = init(np.array([[0.0, 0, 0], [1.8, 0, 0]]), np.tile([1.0, 0, 0], (2, 1)), realizations=2)
+    with pytest.raises(SimulationError, match="closer than 2b") as err:
+        step(st, 3)
+    assert err.value.reason == "overlap"
