@@ -453,13 +453,18 @@ def test_other_bad_input_raises():
 
 @pytest.mark.parametrize("x", [-7.0, -1.5, -0.05, 1e-3, 0.0999, 0.1001, 0.5, 2.0, 30.0])
 def test_aligned_orientation_is_the_boltzmann_average_of_exp_x_pz(x):
-    """<p_z> and <p_z^2> - 1/3 in exp(x p_z) by quadrature over u = p_z (the measure on the sphere is du dphi);
-    the small-|x| series and the closed form meet at |x| = 0.1."""
-    w = lambda f: quad(lambda u: f(u) * math.exp(x * u), -1, 1, epsabs=0, epsrel=1e-13)[0]  # noqa: E731
-    z = w(lambda u: 1.0)
+    """<p_z> and <p_z^2> - 1/3 in exp(x p_z) by 30-digit quadrature over u = p_z (mpmath; the measure on the sphere
+    is du dphi); the small-|x| series and the closed form meet at |x| = 0.1."""
+    import mpmath
+
+    def w(f):
+        with mpmath.workdps(30):
+            return float(mpmath.quad(lambda u: f(u) * mpmath.exp(x * u), [-1, 0, 1]))
+
+    z = w(lambda u: 1)
     polar, q = aligned_orientation(x)
     assert polar == pytest.approx(w(lambda u: u) / z, rel=1e-10)
-    assert q == pytest.approx(w(lambda u: u * u - 1 / 3) / z, rel=1e-9)
+    assert q == pytest.approx(w(lambda u: u * u - mpmath.mpf(1) / 3) / z, rel=1e-9)
     assert aligned_orientation(-x) == pytest.approx((-polar, q), rel=1e-15)
     with pytest.raises(ValueError, match="x = T0/kT"):
         aligned_orientation(np.inf)

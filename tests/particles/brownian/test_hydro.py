@@ -14,7 +14,7 @@ POS = np.array([[0.0, 0.0, 0.0], [2.5, 0.3, 0.0], [0.4, 2.6, 1.0]])
 ORI = np.tile([0.0, 0.0, 1.0], (3, 1))
 
 
-@pytest.mark.parametrize("noise", ["cholesky", "lanczos"])
+@pytest.mark.parametrize("noise", ["cholesky", pytest.param("lanczos", marks=pytest.mark.slow)])  # lanczos: 45 s
 def test_one_step_covariance_is_2kT_dt_mu(noise):
     dt, kT, m = 1e-4, 1.0, 4000
     init, step = make_hydrodynamic_integrator(FLUID, kT=kT, dt=dt, noise=noise, tol=1e-6)
