@@ -44,8 +44,8 @@ def main(out: pathlib.Path) -> None:
     kT = 1.0
     xs = np.linspace(0.0, 8.0, 161)
     exact_q = np.array([aligned_orientation(x)[1] for x in xs])
-    lines = [f"polar suspension: b = {B}, eta = {ETA:.4f}, vs = {VS}, kT = {kT}, n = {N_DENSITY}; Q_zz = <p_z^2> - 1/3, "
-             f"Sigma_zz for V2s = +1 (extensile)"]
+    lines = [f"polar suspension: b = {B}, eta = {ETA:.4f}, vs = {VS}, kT = {kT}, n = {N_DENSITY}; "
+             f"Q_zz = <p_z^2> - 1/3, Sigma_zz for V2s = +1 (extensile)"]
     cont = {}
     for L in (2, 4, 8):
         vals = []

@@ -6,8 +6,8 @@ V3t = 0.5, every p along x at R* p), now with kT > 0: Brownian dynamics in the p
 hydrodynamic interactions (the compiled monolayer path with one trap per particle and the slip modes' pair terms,
 :mod:`particles.brownian.monolayer`: RPY mobilities and noise ``sqrt(2 kT dt) L xi``, ``L L^T`` the in-plane
 mobility, Ito drift) and a WCA repulsion between 2b and 2.2 b (eps = 1; noise brings neighbours into contact:
-without it the run stops at the first contact, above kT ~ 0.03 with it). At kT = 0 the two front corners (x = 8 b, y = +-8 b) turn round for ever in opposite senses,
-mirror images of each other, the rest oscillate. Measured over M realizations, for each kT: the mirror
+without it the run stops at the first contact, above kT ~ 0.03 with it). At kT = 0 the two front corners
+(x = 8 b, y = +-8 b) turn round for ever in opposite senses, mirror images of each other, the rest oscillate. Measured over M realizations, for each kT: the mirror
 synchronisation ``S = <(1/3) sum_pairs cos(theta_up + theta_down)>`` (1: every mirror pair exactly mirror-symmetric;
 0: independent angles) averaged over the second half of the run, and the front corners' mean rotation rates
 ``<d theta/dt>`` (opposite at kT = 0). The Peclet number ``Pe = vs/(b D_R)``, ``D_R = kT mu_R``.

@@ -229,8 +229,8 @@ def limit_cycle(geometry, positions, orientations, *, particle: int, t_transient
     if t_max is None:  # (returns + 2) turns at the rate of the transient's second half
         turned = abs(th[-1] - th[0])
         if turned < 0.5:
-            raise RuntimeError(f"limit_cycle: particle {particle} turned by {turned:.3g} rad over the second half of the "
-                               f"transient: at rest or not turning round (give t_max to look further)")
+            raise RuntimeError(f"limit_cycle: particle {particle} turned by {turned:.3g} rad over the second half of "
+                               f"the transient: at rest or not turning round (give t_max to look further)")
         t_max = (int(returns) + 2) * 2 * np.pi * 0.5 * float(t_transient) / turned
 
     def section(t, y):

@@ -16,8 +16,8 @@ Random streams: xoshiro256** per realization from ``(seed, index)`` (:mod:`.rng`
 centres in z = 0 (particle i in trap i) or uniaxial slip amplitudes (V2s, V3t, V3a, V3s, V4a), the deterministic
 part is the in-plane mobility times the forces and torques plus one compiled call of
 :func:`particles._unbounded_kernels.uniaxial_motion` per step for the slip modes' pair propulsion and ``vs p``
-(together the numbers of ``rigid_body_motion``), the noise and the drift the in-plane mobility's as above. The slip pair terms have no
-overlap form: a step that starts with two spheres closer than 2b fails with reason ``"overlap"``; a
+(together the numbers of ``rigid_body_motion``), the noise and the drift the in-plane mobility's as above. The slip
+pair terms have no overlap form: a step that starts with two spheres closer than 2b fails with reason ``"overlap"``; a
 :class:`~particles.fields.WCA` repulsion with ``r_min > 2b`` keeps them apart.
 """
 
@@ -32,8 +32,8 @@ from .. import _validate as _v
 from .._jit import jit
 from .. import fields as _f
 from .._unbounded_kernels import uniaxial_motion
-from .integrators import (SLIP_MODES, EnsembleState, SimulationError, _check_common, _check_slip, _field_parts, _first_realization,
-                          _n_steps, _raise_failures)
+from .integrators import (SLIP_MODES, EnsembleState, SimulationError, _check_common, _check_slip, _field_parts,
+                          _first_realization, _n_steps, _raise_failures)
 from .rng import normal, stream_states
 
 __all__ = ["make_monolayer_integrator", "monolayer_mobility"]

@@ -114,7 +114,9 @@ def compare_polar_suspension(fluid, *, kT: float, T0: float, V2s: float, number_
     grid = eq.make_grid(((0.0, 1.0),) * 3, (1, 1, 1), periodic=(True,) * 3)  # homogeneous: one periodic cell
     q_c = np.asarray(eq.moments(eq.steady_state(grid))["nematic"])
     q_e = exact.aligned_orientation(float(T0) / kT)[1] * np.diag([-0.5, -0.5, 1.0])
-    st = lambda q: dilute_stress(fluid, number_density, 0.5 * (q + q.T) - np.trace(q) * np.eye(3) / 3, V2s)  # noqa: E731
+    def st(q):  # the particles' mean is symmetric and traceless only to round-off
+        return dilute_stress(fluid, number_density, 0.5 * (q + q.T) - np.trace(q) * np.eye(3) / 3, V2s)
+
     s_p, s_c, s_e = st(q_p), st(q_c), st(q_e)
     s_se = abs(st(np.diag([-0.5, -0.5, 1.0]))[2, 2]) * q_se  # the stress is (that scalar) x Q, entry by entry
     return StressComparison(label=f"polar suspension, T0/kT = {float(T0) / kT:g}, L = {L}", nematic_particles=q_p,
