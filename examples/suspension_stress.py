@@ -11,7 +11,7 @@ harmonic trap: Q = 0, but the local radial order ``Int (u^2 - 1/3) c du`` (u = R
 (r, u) continuum per shell (:func:`smolu.compare.stress.compare_trapped_suspension`).
 
 Run:      python examples/suspension_stress.py [--out results]
-Expected: about a minute; writes results/suspension_stress.png and results/suspension_stress.txt.
+Expected: 18 s (fresh clone, empty numba cache, load 0.6-0.8); writes results/suspension_stress.png and results/suspension_stress.txt.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ synchronisation ``S = <(1/3) sum_pairs cos(theta_up + theta_down)>`` (1: every m
 ``<d theta/dt>`` (opposite at kT = 0). The Peclet number ``Pe = vs/(b D_R)``, ``D_R = kT mu_R``.
 
 Run:      python examples/trap_lattice_noise.py [--out results] [--realizations 24] [--t-end 400]
-Expected: about 2 minutes on 2 cores; writes results/trap_lattice_noise.png and results/trap_lattice_noise.txt.
+Expected: 96 s on 2 cores (fresh clone, empty numba cache, load 0.8-1.6); writes results/trap_lattice_noise.png and results/trap_lattice_noise.txt.
 """
 
 from __future__ import annotations

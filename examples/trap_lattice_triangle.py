@@ -18,7 +18,8 @@ minimum and maximum against orders 2, 6, 8 and against the volume integral of 2 
 quadrature (:meth:`particles.Unbounded.volume_dissipation`), and E0 against its own volume integral.
 
 Run:      python examples/trap_lattice_triangle.py [--out results] [--quick]
-Expected: about 4 min (the volume integrals are most of it; --quick skips them: under a minute); writes
+Expected: 60 s with --quick (skips the volume integrals; fresh clone, empty numba cache), 2 min 40 s without;
+          writes
           results/trap_lattice_triangle.png and results/trap_lattice_triangle.txt.
 """
 
