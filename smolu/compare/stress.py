@@ -66,6 +66,17 @@ def _check_counts(**counts):
             raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
+def _ideal_samples(fluid, field, *, n_particles, realizations, n_steps, kT, dt, v0, sample_every, seed, burn_in):
+    """Ideal swimmers from isotropic orientations at the origin under ``field``: the samples after ``burn_in``,
+    pooled per realization, (M, S N, 3) positions and orientations."""
+    rng = np.random.default_rng(seed)
+    p0 = rng.normal(size=(n_particles, 3))
+    p0 /= np.linalg.norm(p0, axis=1, keepdims=True)
+    res = run_ideal_ensemble(fluid, positions=np.zeros((n_particles, 3)), orientations=p0, realizations=realizations,
+                             n_steps=n_steps, kT=kT, dt=dt, v0=v0, fields=field, sample_every=sample_every, seed=seed)
+    return _pooled(res, burn_in)
+
+
 def _pooled(res, burn_in: float):
     """Samples after ``burn_in`` of an ensemble, (S, M, N, 3) -> (M, S N, 3) per realization."""
     keep = res.times >= burn_in
@@ -103,12 +114,8 @@ def compare_polar_suspension(fluid, *, kT: float, T0: float, V2s: float, number_
 
     field = F.BottomHeavy(float(T0)) if float(T0) != 0 else None  # T0 = 0: the isotropic suspension
     burn = 5.0 / (kT * fluid.mu_r) if burn_in is None else float(burn_in)
-    rng = np.random.default_rng(seed)
-    p0 = rng.normal(size=(n_particles, 3))
-    p0 /= np.linalg.norm(p0, axis=1, keepdims=True)
-    res = run_ideal_ensemble(fluid, positions=np.zeros((n_particles, 3)), orientations=p0, realizations=realizations,
-                             n_steps=n_steps, kT=kT, dt=dt, v0=v0, fields=field, sample_every=sample_every, seed=seed)
-    pos, ori = _pooled(res, burn)
+    pos, ori = _ideal_samples(fluid, field, n_particles=n_particles, realizations=realizations, n_steps=n_steps, kT=kT,
+                              dt=dt, v0=v0, sample_every=sample_every, seed=seed, burn_in=burn)
     q_p, q_se = moments(pos, ori)["nematic"]
     eq = ABPHarmonic3D(fluid, kT=kT, v0=v0, L=L, fields=field)
     grid = eq.make_grid(((0.0, 1.0),) * 3, (1, 1, 1), periodic=(True,) * 3)  # homogeneous: one periodic cell
@@ -179,12 +186,8 @@ def compare_trapped_suspension(fluid, *, kT: float, k: float, v0: float, V2s: fl
     rho_c = fields["density"].data
     r_edges = np.linspace(*grid.axes_bounds[0], grid.shape[0] + 1)
     burn = 5.0 / min(kT * fluid.mu_r, fluid.mu_t * float(k)) if burn_in is None else float(burn_in)
-    rng = np.random.default_rng(seed)
-    p0 = rng.normal(size=(n_particles, 3))
-    p0 /= np.linalg.norm(p0, axis=1, keepdims=True)
-    res = run_ideal_ensemble(fluid, positions=np.zeros((n_particles, 3)), orientations=p0, realizations=realizations,
-                             n_steps=n_steps, kT=kT, dt=dt, v0=v0, fields=trap, sample_every=sample_every, seed=seed)
-    pos, ori = _pooled(res, burn)
+    pos, ori = _ideal_samples(fluid, trap, n_particles=n_particles, realizations=realizations, n_steps=n_steps, kT=kT,
+                              dt=dt, v0=v0, sample_every=sample_every, seed=seed, burn_in=burn)
     m, n = pos.shape[:2]
     r = np.linalg.norm(pos, axis=2)
     with np.errstate(invalid="ignore", divide="ignore"):

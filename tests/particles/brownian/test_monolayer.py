@@ -129,6 +129,22 @@ def test_trap_lattice_step_is_the_deterministic_right_hand_side():
     assert np.abs(W[:, 2]).max() > 1e-3  # the slip modes' pair torques turn them
 
 
+def test_trap_lattice_step_with_the_wca_repulsion_is_the_field_s_force():
+    """The kernel's compiled WCA (a twin of particles.fields.WCA) gives the field's forces: one Euler step of two
+    swimmers 2.1 b apart (inside r_min = 2.2 b) is R + dt V of rigid_body_motion with the traps' and WCA's forces."""
+    traps = Fl.HarmonicTraps(1.0, [[0.0, 0, 0], [2.1, 0, 0]])
+    wca = Fl.WCA(1.0, 2.2)
+    pos = np.array([[0.0, 0, 0], [2.1, 0, 0]])
+    ori = np.array([[0.6, 0.8, 0], [-1.0, 0, 0]])
+    dt = 1e-3
+    init, step = make_monolayer_integrator(ETA6, kT=0.0, dt=dt, v0=1.0, slip=SLIP, fields=traps + wca)
+    st = step(init(pos, ori, realizations=1, seed=1), 1)
+    f = traps.forces_torques(pos, ori)[0] + wca.forces_torques(pos, ori)[0]
+    assert np.abs(wca.forces_torques(pos, ori)[0]).max() > 0.5
+    V, _ = ETA6.rigid_body_motion(pos, f, None, particles.SlipModes.uniaxial(ori, vs=1.0, **SLIP))
+    np.testing.assert_allclose(st.positions[0], pos + dt * V, rtol=0, atol=1e-14)
+
+
 def test_trap_lattice_at_vanishing_noise_follows_the_deterministic_orbit():
     """kT -> 0: the ensemble follows integrate_deterministic's orbit of the 3x3 lattice, with the Euler error of
     first order in dt (halving dt halves it)."""
