@@ -2,7 +2,8 @@
 
 Public objects: :class:`Geometry` (the protocol and registry of fluid geometries, :mod:`particles.geometry`),
 :class:`Unbounded` (the unbounded fluid with all many-body operators), the plane boundaries
-:class:`FreeSurface`, :class:`Wall`, :class:`FluidInterface` (:mod:`particles.plane`),
+:class:`FreeSurface`, :class:`Wall`, :class:`FluidInterface` (:mod:`particles.plane`), the periodic box
+:class:`Periodic` (:mod:`particles.periodic`),
 :class:`SlipModes` (irreducible slip tensors), and the modules :mod:`particles.harmonics`,
 :mod:`particles.quadrature`, :mod:`particles.greens`, :mod:`particles.stress` (the suspension stress).
 """
@@ -13,6 +14,7 @@ from .geometry import Geometry
 from .modes import ACTIVE_MODES, MODES, SlipModes
 from .unbounded import Unbounded, precompile
 from .plane import FluidInterface, FreeSurface, Wall
+from .periodic import Periodic
 
-__all__ = ["Geometry", "Unbounded", "FreeSurface", "Wall", "FluidInterface", "precompile", "SlipModes", "MODES", "ACTIVE_MODES", "ConfigurationError", "OverlapError", "configurations", "exact", "fields", "geometry", "greens", "harmonics", "quadrature", "stress"]
+__all__ = ["Geometry", "Unbounded", "FreeSurface", "Wall", "FluidInterface", "Periodic", "precompile", "SlipModes", "MODES", "ACTIVE_MODES", "ConfigurationError", "OverlapError", "configurations", "exact", "fields", "geometry", "greens", "harmonics", "quadrature", "stress"]
 __version__ = "0.1.0"

@@ -599,21 +599,39 @@ class WCA(Field):
 
     A pair field: positions (N, 3) or (R, N, 3). Pairs are found with a k-d tree (O(N log N)); ``r`` below
     ``0.8 r_min`` is treated as an overlap the integrator refuses (the force there exceeds any sensible step).
+    ``box`` (a length or ``(Lx, Ly, Lz)``, each > 2 r_min): periodic, pairs at their minimum images (the box of a
+    :class:`particles.Periodic` geometry).
     """
 
     pair = True
 
-    def __init__(self, epsilon: float, r_min: float):
+    def __init__(self, epsilon: float, r_min: float, *, box=None):
         self.eps = _v.positive_scalar(epsilon, "epsilon")
         self.r_min = _v.positive_scalar(r_min, "r_min")
+        self.box = None
+        if box is not None:
+            b = np.broadcast_to(np.asarray(box, float), (3,)).copy()
+            if not (np.all(np.isfinite(b)) and np.all(b > 2 * self.r_min)):
+                raise ValueError(f"box must be a length or three lengths (Lx, Ly, Lz), each > 2 r_min = "
+                                 f"{2 * self.r_min:g} (minimum images), got {box!r}")
+            self.box = b
         # curvature at r = 0.9 r_min: scale for the explicit step bound
         x = 1 / 0.9
         self.stiffness = self.eps * (156 * x**14 - 84 * x**8) / self.r_min**2
 
-    def _pairs(self, pos):
+    def _offsets(self, d):
+        """Pair offsets (P, 3), minimum images in a periodic ``box``."""
+        return d if self.box is None else d - self.box * np.round(d / self.box)
+
+    def _tree(self, pos):
         from scipy.spatial import cKDTree
 
-        return cKDTree(pos).query_pairs(self.r_min, output_type="ndarray")
+        if self.box is None:
+            return cKDTree(pos)
+        return cKDTree(np.mod(pos, self.box), boxsize=self.box)
+
+    def _pairs(self, pos):
+        return self._tree(pos).query_pairs(self.r_min, output_type="ndarray")
 
     def forces_torques(self, positions, orientations, t=0.0):
         pos = np.asarray(positions, float)
@@ -624,7 +642,7 @@ class WCA(Field):
         pairs = self._pairs(pos)
         if len(pairs):
             i, j = pairs[:, 0], pairs[:, 1]
-            d = pos[i] - pos[j]
+            d = self._offsets(pos[i] - pos[j])
             r = np.linalg.norm(d, axis=1)
             s6 = (self.r_min / r) ** 6
             mag = 12 * self.eps * (s6 * s6 - s6) / r  # -dU/dr
@@ -640,22 +658,21 @@ class WCA(Field):
         pairs = self._pairs(pos)
         if not len(pairs):
             return 0.0
-        r = np.linalg.norm(pos[pairs[:, 0]] - pos[pairs[:, 1]], axis=1)
+        r = np.linalg.norm(self._offsets(pos[pairs[:, 0]] - pos[pairs[:, 1]]), axis=1)
         s6 = (self.r_min / r) ** 6
         return float(np.sum(self.eps * (s6 * s6 - 2 * s6 + 1)))
 
     def min_distance(self, positions):
         """Closest pair distance (inf for fewer than two particles)."""
-        from scipy.spatial import cKDTree
-
         pos = np.asarray(positions, float)
         if len(pos) < 2:
             return np.inf
-        d, _ = cKDTree(pos).query(pos, k=2)
+        d, _ = self._tree(pos).query(np.mod(pos, self.box) if self.box is not None else pos, k=2)
         return float(d[:, 1].min())
 
     def __repr__(self) -> str:
-        return f"WCA(epsilon={self.eps}, r_min={self.r_min})"
+        box = "" if self.box is None else f", box={tuple(float(x) for x in self.box)}"
+        return f"WCA(epsilon={self.eps}, r_min={self.r_min}{box})"
 
 
 # --------------------------------------------------------------------------- user potentials

@@ -34,6 +34,7 @@ def test_dependency_direction():
 #: modules allowed to write hydrodynamic formulas: the geometries and their kernels (docs/architecture.md, section 1)
 GEOMETRY_MODULES = ("particles/geometry.py", "particles/unbounded.py", "particles/_unbounded_kernels.py",
                     "particles/plane.py", "particles/_plane_kernels.py", "particles/_wall_kernels.py",
+                    "particles/periodic.py", "particles/_periodic_ewald.py", "particles/_periodic_kernels.py",
                     "particles/greens/", "particles/linear_system/")
 #: signatures of the RPY mobilities, the in-plane drift, the slip pair velocities and the pressure constants
 MOBILITY_SIGNATURES = (

@@ -54,8 +54,10 @@ def make_hydrodynamic_integrator(geometry, *, kT: float, dt: float, v0: float = 
             (:meth:`particles.SlipModes.uniaxial`).
         fields: body forces/torques (:mod:`particles.fields`), evaluated per realization at ``t = state.time``.
         max_jump: largest displacement per step before the run stops (default: the radius).
-        noise: ``"cholesky"``, ``"lanczos"`` (matrix-free, tolerance ``tol``) or a callable
-            ``(positions, xi) -> mu^(1/2) xi`` (6N,) supplied with a custom mobility.
+        noise: ``"cholesky"``, ``"lanczos"`` (matrix-free, tolerance ``tol``), ``"split"`` (the geometry's own
+            sampler ``geometry.brownian_sample(positions, rng)``, e.g. the positively split Ewald noise of
+            :class:`particles.Periodic`: O(N log N)) or a callable ``(positions, xi) -> mu^(1/2) xi`` (6N,)
+            supplied with a custom mobility.
         plane: unit normal of the plane of motion (monolayer), or None for 3D.
         drift: the ``kT div(mu)`` term. ``"auto"`` (default): ``"analytic"`` when ``divergence`` is given or the
             geometry is not uniform (``geometry.uniform`` False: next to a boundary), ``"none"`` otherwise (the
@@ -90,8 +92,12 @@ def make_hydrodynamic_integrator(geometry, *, kT: float, dt: float, v0: float = 
         divergence = _geometry_divergence(fluid, plane)
     if drift == "analytic" and not callable(divergence):
         raise ValueError("drift='analytic' needs divergence=callable(positions) -> (6N,) div(mu)")
-    if callable(noise):
-        sqrt_mobility = noise
+    split = isinstance(noise, str) and noise == "split"
+    if split and not callable(getattr(fluid, "brownian_sample", None)):
+        raise ValueError(f"noise='split' needs a geometry with brownian_sample(positions, rng) (e.g. particles.Periodic); "
+                         f"{type(fluid).__name__} has none: use noise='cholesky' or 'lanczos'")
+    if callable(noise) or split:
+        sqrt_mobility = noise if callable(noise) else None
         sampler = None
     else:
         sqrt_mobility = None
@@ -109,6 +115,11 @@ def make_hydrodynamic_integrator(geometry, *, kT: float, dt: float, v0: float = 
         raise ValueError(f"dt = {dt:g} is too large for the fields: mu_T * stiffness * dt = "
                          f"{stiff * fluid.mu_t * dt:.3g} must be < 0.5 (dt < {0.5 / (stiff * fluid.mu_t):.3g})")
     wca = [f for f in parts if isinstance(f, _f.WCA)]
+    box = getattr(fluid, "box", None)
+    for w in wca:
+        if box is not None and (w.box is None or not np.allclose(w.box, box, rtol=1e-12, atol=0)):
+            raise ValueError(f"fields: on the periodic geometry {fluid!r} the WCA repulsion needs the same box for its "
+                             f"minimum images: WCA(epsilon, r_min, box=geometry.box), got {w!r}")
     evaluate = _field_evaluator(fields)
     guard_start = _BoundaryGuard(fluid, parts, 0) if nonuniform else None
 
@@ -164,8 +175,10 @@ def make_hydrodynamic_integrator(geometry, *, kT: float, dt: float, v0: float = 
         u, n = _velocity(pos, ori, t)
         dx = u * dt
         if kT > 0:
-            xi = rng.standard_normal(6 * n)
-            if sqrt_mobility is not None:
+            xi = None if split else rng.standard_normal(6 * n)
+            if split:
+                dx += np.sqrt(2 * kT * dt) * fluid.brownian_sample(pos, rng)
+            elif sqrt_mobility is not None:
                 dx += np.sqrt(2 * kT * dt) * sqrt_mobility(pos, xi)
             elif sampler.kind == "cholesky":
                 dx += sampler(fluid.mobility_matrix(pos), xi)

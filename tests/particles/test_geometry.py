@@ -63,7 +63,7 @@ class ToyWall(geometry.Geometry, name="toy_wall", register=False):
 
 B, ETA = 1.3, 0.7
 #: parameters beyond radius and viscosity that a registered geometry needs
-EXTRA = {"interface": dict(viscosity_ratio=0.7)}
+EXTRA = {"interface": dict(viscosity_ratio=0.7), "periodic": dict(box=(13 * B, 14 * B, 15 * B), tol=1e-12)}
 GEOMETRIES = [geometry.get(name)(radius=B, viscosity=ETA, **EXTRA.get(name, {})) for name in geometry.names()] + [
     ToyWall(B, ETA)]
 IDS = geometry.names() + ["toy_wall"]
@@ -184,7 +184,10 @@ def test_matrix_free_actions_equal_the_dense_matrix(geom, rng):
     want = geom.mobility_matrix(pos) @ np.concatenate([f.ravel(), t.ravel()])
     for V, W in (geom.apply_mobility(pos, forces=f, torques=t), geom.rigid_body_motion(pos, forces=f, torques=t)):
         got = np.concatenate([V.ravel(), W.ravel()])
-        assert np.allclose(got, want, rtol=1e-12, atol=1e-14 * np.abs(want).max())  # summation order only
+        if getattr(geom, "tol", None):  # a fast action with a stated accuracy (periodic Ewald): within it
+            assert np.abs(got - want).max() <= geom.tol * np.abs(want).max()
+        else:
+            assert np.allclose(got, want, rtol=1e-12, atol=1e-14 * np.abs(want).max())  # summation order only
 
 
 # ------------------------------------------------------------------------------------------- divergences
