@@ -88,32 +88,55 @@ class Periodic(Geometry, name="periodic"):
 
 
     # ------------------------------------------------------------------------------------------ Ewald set-up
+    #: real-space neighbours per sphere the default splitting aims at (balances the pair loop against the NUFFTs:
+    #: measured at N = 10^4, phi = 0.1, tol 1e-4 and 1e-6, bench/bench_periodic.py)
+    NEIGHBOURS = 160
+
     def _setup(self, tol, xi):
-        b = self.radius
         self.tol = _v.positive_scalar(tol, "tol")
         if not 1e-12 <= self.tol <= 1e-2:
             raise ValueError(f"tol must lie in [1e-12, 1e-2] (the split Ewald sum's relative accuracy), got {tol!r}")
+        self._xi_user = None if xi is None else _v.positive_scalar(xi, "xi")
+        self.xi = None
+        self._configure(None)
+
+    def _configure(self, n: int | None) -> None:
+        """Choose the splitting for N spheres (default: about :attr:`NEIGHBOURS` real-space neighbours, the reach
+        rounded up to half radii so that the tables are reused, at least 3b and at most just under half the box)
+        and reset the cached tables when it changes."""
+        b = self.radius
         ln = float(np.log(1.0 / self.tol))
         half = 0.5 * float(self.box.min())
-        if xi is None:
-            # real-space reach 2b + sqrt(ln)/xi; about 3b beyond contact (a few dozen neighbours in a dense
-            # suspension), more where the box allows, never beyond half the box (minimum images)
-            xi = np.sqrt(ln) / 3.0 / b
-            if 2 * b + np.sqrt(ln) / xi > 0.98 * half:
-                xi = np.sqrt(ln) / max(0.98 * half - 2 * b, 1e-300)
-        self.xi = _v.positive_scalar(xi, "xi")
-        self.r_cut = 2 * b + np.sqrt(ln) / self.xi
-        # wave vectors with H(k) > tol/10: u = k^2/(4 xi^2) up to ln + log(1 + ln)
-        self.k_cut = 2 * self.xi * np.sqrt(ln + np.log(1 + ln))
+        if self._xi_user is not None:
+            xi = self._xi_user
+        else:
+            reach = 5.0 * b
+            if n is not None:
+                reach = max(3.0 * b, (3 * self.NEIGHBOURS * self.volume / (4 * np.pi * n)) ** (1 / 3))
+                reach = 0.5 * b * np.ceil(reach / (0.5 * b))
+            reach = min(reach, 0.98 * half)
+            xi = np.sqrt(ln) / max(reach - 2 * b, 1e-3 * b)
+        if xi == self.xi:
+            return
+        self.xi = float(xi)
+        self.r_cut = float(2 * b + np.sqrt(ln) / self.xi)
+        # wave vectors with H(k) > tol: u = k^2/(4 xi^2) up to ln + log(1 + ln)
+        self.k_cut = float(2 * self.xi * np.sqrt(ln + np.log(1 + ln)))
         # the fast split needs minimum images within r_cut and at least one radius of real space beyond contact
         self.fast = bool(self.r_cut < half and self.r_cut - 2 * b >= b)
         self.modes = tuple(int(2 * np.ceil(self.k_cut * L / (2 * np.pi)) + 2) for L in self.box)
+        self._tab = self._mult = None
+
+    def ewald_parameters(self, n: int | None = None) -> dict:
+        """Parameters of the fast split Ewald action for N spheres: ``tol``, splitting ``xi`` [1/length], real-space
+        cutoff ``r_cut`` [length], wave-space cutoff ``k_cut`` [1/length], Fourier ``modes`` per axis, and ``fast``
+        (False when the box is too small for minimum images within ``r_cut``: then the dense sum is used)."""
+        self._configure(n)
+        return self.ewald
 
     @property
     def ewald(self) -> dict:
-        """Parameters of the fast split Ewald action: ``tol``, splitting ``xi`` [1/length], real-space cutoff
-        ``r_cut`` [length], wave-space cutoff ``k_cut`` [1/length], Fourier ``modes`` per axis, and ``fast``
-        (False when the box is too small for minimum images within ``r_cut``: then the dense sum is used)."""
+        """The current :meth:`ewald_parameters` (those of the latest call)."""
         return {"tol": self.tol, "xi": self.xi, "r_cut": self.r_cut, "k_cut": self.k_cut, "modes": self.modes,
                 "fast": self.fast}
 
@@ -147,6 +170,11 @@ class Periodic(Geometry, name="periodic"):
             self._mult = (k, h * s * s / (eta * safe), h * s * f / (2 * eta * safe), h * f * f / (4 * eta))
         return self._mult
 
+    def _nufft_accuracy(self) -> tuple[float, float]:
+        """finufft's requested accuracy and upsampling: tol/4; the cheap 1.25x fine grid down to 1e-8, else 2x."""
+        eps = max(self.tol / 4, 1e-14)
+        return eps, (1.25 if eps >= 1e-8 else 2.0)
+
     def _nufft_points(self, pos):
         return [np.ascontiguousarray(2 * np.pi * (pos[:, a] / self.box[a]) - np.pi) for a in range(3)]
 
@@ -156,11 +184,11 @@ class Periodic(Geometry, name="periodic"):
 
         k, mt, mc, mr = self._wave_multiplier()
         x, y, z = self._nufft_points(pos)
-        eps = max(self.tol / 4, 1e-14)
+        eps, up = self._nufft_accuracy()
         src = np.ascontiguousarray(np.concatenate([f.T, t.T]).astype(complex))  # (6, N)
         # points shifted by -pi: e^{-i k.(R - L/2)} on the symmetric mode grid; the phase cancels in type 2
         work = int(np.prod(self.modes)) + pos.shape[0]
-        hat = finufft.nufft3d1(x, y, z, src, self.modes, eps=eps, isign=-1, nthreads=_threads(work))
+        hat = finufft.nufft3d1(x, y, z, src, self.modes, eps=eps, isign=-1, nthreads=_threads(work), upsampfac=up)
         fh, th = hat[:3], hat[3:]
         kf = np.einsum("a...,a...->...", k, fh)
         kt = np.einsum("a...,a...->...", k, th)
@@ -170,20 +198,21 @@ class Periodic(Geometry, name="periodic"):
         # TT: P F;  TR: i (k x T) with the RT prefactor;  RR: P T;  RT: i (k x F)
         out[:3] = mt * (fh - k * (kf / k2s)) + 1j * mc * np.cross(k, th, axis=0)
         out[3:] = mr * (th - k * (kt / k2s)) + 1j * mc * np.cross(k, fh, axis=0)
-        vals = finufft.nufft3d2(x, y, z, np.ascontiguousarray(out), eps=eps, isign=1, nthreads=_threads(work))
+        vals = finufft.nufft3d2(x, y, z, np.ascontiguousarray(out), eps=eps, isign=1, nthreads=_threads(work),
+                               upsampfac=up)
         vals = vals.real
         return np.ascontiguousarray(vals[:3].T), np.ascontiguousarray(vals[3:].T)
 
     def _pairs(self, pos):
-        from scipy.spatial import cKDTree
-
-        return cKDTree(pos, boxsize=self.box).query_pairs(self.r_cut, output_type="ndarray").astype(np.int64)
+        """Full neighbour list (CSR ``indptr, indices``) within ``r_cut`` of wrapped positions (compiled cell list)."""
+        return _k.neighbour_list(pos, self.box, self.r_cut)
 
     def _real_apply(self, pos, f, t, pairs=None):
         tab, dr, i2b, st, sr = self._table()
-        pairs = self._pairs(pos) if pairs is None else pairs
-        v, w = np.zeros_like(f), np.zeros_like(t)
-        _k.real_space_apply(pos, self.box, pairs, tab, dr, i2b, st, sr, f, t, v, w)
+        indptr, indices = self._pairs(pos) if pairs is None else pairs
+        v, w = np.empty_like(f), np.empty_like(t)
+        _k.real_space_apply_csr(pos, self.box, indptr, indices, tab, dr, i2b, st, sr, np.ascontiguousarray(f),
+                                np.ascontiguousarray(t), v, w)
         return v, w
 
     # ------------------------------------------------------------------------------------------ one body
@@ -219,6 +248,7 @@ class Periodic(Geometry, name="periodic"):
         when the box is smaller than the real-space reach (``ewald["fast"]`` False)."""
         pos, f, t, _ = self._config(positions, forces, torques)
         n = pos.shape[0]
+        self._configure(n)
         f = np.zeros((n, 3)) if f is None else f
         t = np.zeros((n, 3)) if t is None else t
         if not self.fast:
@@ -264,7 +294,7 @@ class Periodic(Geometry, name="periodic"):
         safe = np.where(kk > 0, kk, 1.0)
         khat = k / safe
         x, y, z = self._nufft_points(pos)
-        eps = max(self.tol / 4, 1e-14)
+        eps, up = self._nufft_accuracy()
         n = pos.shape[0]
         out = np.empty((size, 6 * n))
         chunk = max(1, int(2e6 // (6 * k2.size)))
@@ -278,7 +308,7 @@ class Periodic(Geometry, name="periodic"):
             rot = (0.5 * amp * f) * 1j * np.cross(khat, w, axisa=0, axisb=1, axisc=1)
             coef = np.ascontiguousarray(np.concatenate([trans, rot], axis=1).reshape((6 * m,) + k2.shape))
             vals = finufft.nufft3d2(x, y, z, coef, eps=eps, isign=1,
-                                   nthreads=_threads(k2.size + n)).real.reshape(m, 6, n)
+                                   nthreads=_threads(k2.size + n), upsampfac=up).real.reshape(m, 6, n)
             out[lo:lo + m, :3 * n] = vals[:, :3].transpose(0, 2, 1).reshape(m, 3 * n)
             out[lo:lo + m, 3 * n:] = vals[:, 3:].transpose(0, 2, 1).reshape(m, 3 * n)
         return out
@@ -313,6 +343,7 @@ class Periodic(Geometry, name="periodic"):
         m = 1 if size is None else int(size)
         if m < 1:
             raise ValueError(f"size must be a positive integer or None, got {size!r}")
+        self._configure(n)
         if not self.fast:
             chol = np.linalg.cholesky(self.mobility_matrix(pos))
             out = rng.standard_normal((m, 6 * n)) @ chol.T

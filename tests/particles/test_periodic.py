@@ -79,7 +79,7 @@ def test_fast_action_is_the_dense_sum_within_tol(tol):
     rng = np.random.default_rng(2)
     box = (13.0, 14.0, 15.0)
     g = Periodic(B, ETA, box, tol=tol)
-    assert g.ewald["fast"]
+    assert g.ewald_parameters(25)["fast"]
     pos = _spheres(rng, 25, box, overlap=(1.5, 0.2, 0.1)) + rng.integers(-2, 3, (25, 3)) * np.array(box)
     f, t = rng.standard_normal((25, 3)), rng.standard_normal((25, 3))
     want = g.mobility_matrix(pos) @ np.concatenate([f.ravel(), t.ravel()])
@@ -87,13 +87,15 @@ def test_fast_action_is_the_dense_sum_within_tol(tol):
     err = np.abs(np.concatenate([V.ravel(), W.ravel()]) - want).max() / np.abs(want).max()
     assert err < tol
     # the splitting parameter changes nothing beyond tol
-    V2, W2 = Periodic(B, ETA, box, tol=tol, xi=0.8 * g.xi).apply_mobility(pos, forces=f, torques=t)
+    g2 = Periodic(B, ETA, box, tol=tol, xi=1.25 * g.xi)
+    assert g2.ewald_parameters(25)["fast"] and g2.r_cut < g.r_cut
+    V2, W2 = g2.apply_mobility(pos, forces=f, torques=t)
     assert np.abs(np.concatenate([V2.ravel(), W2.ravel()]) - want).max() < tol * np.abs(want).max()
 
 
 def test_small_box_falls_back_to_the_dense_sum():
     g = Periodic(B, ETA, 4.5, tol=1e-6)
-    assert not g.ewald["fast"]
+    assert not g.ewald_parameters(2)["fast"]
     pos = np.array([[0.5, 0.5, 0.5], [2.9, 1.0, 0.2]])
     f = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.5]])
     V, _ = g.apply_mobility(pos, forces=f)
@@ -106,7 +108,7 @@ def test_brownian_sample_has_the_mobility_as_covariance():
     real part carries 2/3 of the rotational self mobility here) misses it by ~11 standard errors."""
     rng = np.random.default_rng(3)
     g = Periodic(B, ETA, 10.0, tol=1e-2)
-    assert g.ewald["fast"]
+    assert g.ewald_parameters(2)["fast"]
     pos = np.array([[1.0, 1.0, 1.0], [3.1, 1.5, 0.9]])
     m = g.mobility_matrix(pos)
     s = 600
@@ -136,3 +138,32 @@ def test_registered_and_validated():
     vs = particles.SlipModes.uniaxial([[0.0, 1.0, 0]], radius=B, vs=2.0)
     V, _ = g.rigid_body_motion(np.zeros((1, 3)), modes=vs)
     assert np.allclose(V, [[0.0, 2.0, 0.0]])
+
+
+def test_hydrodynamic_kind_in_the_box():
+    """One Euler step at kT = 0 with a periodic WCA repulsion is ``mu . F_WCA dt`` (minimum images, a pair across
+    the boundary); with noise='split' and kT > 0 the step's covariance is the geometry's sampler's (reproducible per
+    seed); a WCA without the box and noise='split' on a geometry without a sampler are refused."""
+    from particles import fields
+    from particles.brownian.hydro import make_hydrodynamic_integrator
+
+    box = 12.0
+    g = Periodic(B, ETA, box, tol=1e-8)
+    pos = np.array([[0.3, 5.0, 5.0], [10.4, 5.2, 5.1], [6.0, 6.0, 6.0], [8.1, 6.2, 5.9]])  # 0-1 across x
+    wca = fields.WCA(1.0, 2.2 * B, box=box)
+    F, _ = wca.forces_torques(pos, None)
+    assert np.abs(F[0]).max() > 0.1 and np.allclose(F.sum(0), 0, atol=1e-12)
+    init, step = make_hydrodynamic_integrator(g, kT=0.0, dt=1e-3, fields=wca)
+    st = init(pos, np.tile([1.0, 0, 0], (4, 1)), seed=1)
+    step(st, 1)
+    V, _ = g.apply_mobility(pos, forces=F)
+    assert np.allclose(st.positions[0] - pos, V * 1e-3, rtol=0, atol=1e-14)  # round-off of pos + dx
+    init, step = make_hydrodynamic_integrator(g, kT=1.0, dt=1e-3, fields=wca, noise="split")
+    a, c = init(pos, np.tile([1.0, 0, 0], (4, 1)), seed=7), init(pos, np.tile([1.0, 0, 0], (4, 1)), seed=7)
+    step(a, 2)
+    step(c, 2)
+    assert np.array_equal(a.positions, c.positions) and not np.allclose(a.positions, pos)
+    with pytest.raises(ValueError, match="box"):
+        make_hydrodynamic_integrator(g, kT=0.0, dt=1e-3, fields=fields.WCA(1.0, 2.2 * B))
+    with pytest.raises(ValueError, match="split"):
+        make_hydrodynamic_integrator(particles.Unbounded(B, ETA), kT=1.0, dt=1e-3, noise="split")

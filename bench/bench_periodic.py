@@ -1,0 +1,84 @@
+"""Benchmark: the periodic RPY mobility action (split Ewald: neighbour-list real space + finufft wave space) and a
+full Brownian step with hydrodynamics in a periodic box, at N = 10^4 spheres, volume fraction 0.1, tol 1e-4.
+
+Printed against baselines measured in the same run:
+* the FFT floor: 12 complex 3D FFTs (6 components forward and back) on finufft's fine grid (2x the Fourier modes per
+  axis, its default upsampling), by scipy.fft with the same threads -- the issue's "within 10x of the FFTs on its
+  grid";
+* the dense Ewald reference on a small N (its cost per pair, extrapolated quadratically to N is printed).
+Targets (issue 16): action within 10x the FFT floor; a Brownian step (mobility, self-propulsion, split noise) under
+1 s on 2 cores.
+
+Run: python bench/bench_periodic.py [N] [tol]
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numba
+import numpy as np
+import scipy.fft
+
+import particles
+from particles.brownian.hydro import make_hydrodynamic_integrator
+
+
+def _best(fn, repeat=3):
+    out = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return min(out)
+
+
+def main(n=10_000, tol=1e-4, phi=0.1):
+    b = 1.0
+    L = (n * 4 * np.pi / 3 * b**3 / phi) ** (1 / 3)
+    print(f"numba threads {numba.get_num_threads()}, load average {os.getloadavg()}, N = {n}, phi = {phi}, "
+          f"L = {L:.2f} b, tol = {tol:g}")
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(0, L, (n, 3))
+    f, t = rng.standard_normal((n, 3)), rng.standard_normal((n, 3))
+    t0 = time.perf_counter()
+    g = particles.Periodic(b, 1.0, L, tol=tol)
+    g.apply_mobility(pos, forces=f, torques=t)
+    first = time.perf_counter() - t0
+    print(f"Ewald parameters: {g.ewald}")
+    print(f"first call (tables, numba cache or compile, plans): {first:.2f} s")
+    act = _best(lambda: g.apply_mobility(pos, forces=f, torques=t))
+    p = g.box * 0 + pos  # noqa: the same positions
+    real = _best(lambda: g._real_apply(np.mod(p, g.box), f, t))
+    pairs = _best(lambda: g._pairs(np.mod(p, g.box)))
+    wave = _best(lambda: g._wave_apply(np.mod(p, g.box), f, t))
+    fine = tuple(2 * m for m in g.modes)
+    grid = np.zeros((6,) + fine, complex)
+    workers = numba.get_num_threads()
+    fft = _best(lambda: scipy.fft.ifftn(scipy.fft.fftn(grid, axes=(1, 2, 3), workers=workers), axes=(1, 2, 3),
+                                        workers=workers))
+    print(f"action: {act * 1e3:.1f} ms (real space {real * 1e3:.1f} ms of which neighbour list {pairs * 1e3:.1f} ms, "
+          f"wave space {wave * 1e3:.1f} ms); FFT floor (12 FFTs on {fine}) {fft * 1e3:.1f} ms; "
+          f"action / FFT floor = {act / fft:.1f} (target <= 10)")
+    # dense reference on a small sub-box with the same density, cost per pair
+    m = 40
+    small = particles.Periodic(b, 1.0, (m * 4 * np.pi / 3 / phi) ** (1 / 3), tol=tol)
+    ps = rng.uniform(0, small.box[0], (m, 3))
+    dense = _best(lambda: small.mobility_matrix(ps), repeat=1)
+    print(f"dense Ewald reference at N = {m}: {dense:.2f} s ({dense / m**2 * 1e6:.0f} us per pair; at N = {n} that "
+          f"is ~{dense / m**2 * n**2 / 3600:.0f} h)")
+    # a full Brownian step: mobility . forces (none here), self-propulsion, split noise
+    init, step = make_hydrodynamic_integrator(g, kT=1.0, dt=1e-4, v0=1.0, noise="split")
+    ori = rng.standard_normal((n, 3))
+    st = init(pos, ori, seed=1)
+    step(st, 1)
+    bd = _best(lambda: step(st, 1))
+    print(f"Brownian step (hydrodynamics, self-propulsion, split noise): {bd:.2f} s (target < 1 s); "
+          f"{bd / act:.1f} actions")
+    print(f"load average after: {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 10_000, float(sys.argv[2]) if len(sys.argv) > 2 else 1e-4)
