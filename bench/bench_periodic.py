@@ -5,9 +5,12 @@ Printed against baselines measured in the same run:
 * the FFT floor: 12 complex 3D FFTs (6 components forward and back) on finufft's fine grid (2x the Fourier modes per
   axis, its default upsampling), by scipy.fft with the same threads -- the issue's "within 10x of the FFTs on its
   grid";
-* the dense Ewald reference on a small N (its cost per pair, extrapolated quadratically to N is printed).
+* the dense Ewald reference on a small N (its cost per pair, extrapolated quadratically to N is printed);
+* PyStokes' periodic Ewald mobility (``pip install .[bench]``; skipped without it) at N = 1000, non-overlapping
+  spheres (PyStokes has no overlap form), its splitting xi = 3.5/L with one box of images and 10 modes per axis
+  (its defaults, xi = sqrt(pi)/L, stall at 5 % error), both errors against smolu at tol 1e-10.
 Targets (issue 16): action within 10x the FFT floor; a Brownian step (mobility, self-propulsion, split noise) under
-1 s on 2 cores.
+1 s on 2 cores; >= 100x faster than PyStokes at N = 1000 at equal accuracy.
 
 Run: python bench/bench_periodic.py [N] [tol]
 """
@@ -77,7 +80,42 @@ def main(n=10_000, tol=1e-4, phi=0.1):
     bd = _best(lambda: step(st, 1))
     print(f"Brownian step (hydrodynamics, self-propulsion, split noise): {bd:.2f} s (target < 1 s); "
           f"{bd / act:.1f} actions")
+    pystokes_comparison()
     print(f"load average after: {os.getloadavg()}")
+
+
+def pystokes_comparison(n=1000, phi=0.1):
+    try:
+        import pystokes
+    except ImportError:
+        print("PyStokes not installed (pip install .[bench]): comparison skipped")
+        return
+    b, eta = 1.0, 1 / 6
+    L = (n * 4 * np.pi / 3 / phi) ** (1 / 3)
+    rng = np.random.default_rng(5)
+    pos = []
+    while len(pos) < n:  # random sequential addition: no overlaps
+        x = rng.uniform(0, L, 3)
+        if all(np.linalg.norm((x - p) - L * np.round((x - p) / L)) > 2.0 * b for p in pos):
+            pos.append(x)
+    pos = np.array(pos)
+    F = rng.standard_normal((n, 3))
+    ref, _ = particles.Periodic(b, eta, L, tol=1e-10).apply_mobility(pos, forces=F)
+    g = particles.Periodic(b, eta, L, tol=1e-4)
+    g.apply_mobility(pos, forces=F)
+    ours = _best(lambda: g.apply_mobility(pos, forces=F))
+    V, _ = g.apply_mobility(pos, forces=F)
+    r = np.concatenate([pos[:, 0], pos[:, 1], pos[:, 2]])
+    f = np.concatenate([F[:, 0], F[:, 1], F[:, 2]])
+    rbm = pystokes.periodic.Rbm(b, n, eta, L)
+    v = np.zeros(3 * n)
+    t0 = time.perf_counter()
+    rbm.mobilityTT(v, r, f, 1, 10, 3.5 / L)
+    theirs = time.perf_counter() - t0
+    vp = np.stack([v[:n], v[n:2 * n], v[2 * n:]], 1)
+    err = lambda u: np.abs(u - ref).max() / np.abs(ref).max()  # noqa: E731
+    print(f"N = {n}: smolu (tol 1e-4) {ours * 1e3:.1f} ms, error {err(V):.1e}; PyStokes periodic mobilityTT "
+          f"{theirs:.1f} s, error {err(vp):.1e}; ratio {theirs / ours:.0f}x (target >= 100x)")
 
 
 if __name__ == "__main__":

@@ -91,6 +91,9 @@ class Periodic(Geometry, name="periodic"):
     #: real-space neighbours per sphere the default splitting aims at (balances the pair loop against the NUFFTs:
     #: measured at N = 10^4, phi = 0.1, tol 1e-4 and 1e-6, bench/bench_periodic.py)
     NEIGHBOURS = 160
+    #: the same for the Brownian sampler, which applies its real-space part once per Lanczos iteration and its wave
+    #: part once: fewer real-space neighbours pay there
+    NOISE_NEIGHBOURS = 40
 
     def _setup(self, tol, xi):
         self.tol = _v.positive_scalar(tol, "tol")
@@ -98,12 +101,13 @@ class Periodic(Geometry, name="periodic"):
             raise ValueError(f"tol must lie in [1e-12, 1e-2] (the split Ewald sum's relative accuracy), got {tol!r}")
         self._xi_user = None if xi is None else _v.positive_scalar(xi, "xi")
         self.xi = None
+        self._cache: dict = {}
         self._configure(None)
 
-    def _configure(self, n: int | None) -> None:
-        """Choose the splitting for N spheres (default: about :attr:`NEIGHBOURS` real-space neighbours, the reach
-        rounded up to half radii so that the tables are reused, at least 3b and at most just under half the box)
-        and reset the cached tables when it changes."""
+    def _configure(self, n: int | None, neighbours: int | None = None) -> None:
+        """Choose the splitting for N spheres (default: about ``neighbours`` (:attr:`NEIGHBOURS`) real-space
+        neighbours, the reach rounded up to half radii so that the tables are reused, at least 3b and at most just
+        under half the box); the tables of each splitting are cached."""
         b = self.radius
         ln = float(np.log(1.0 / self.tol))
         half = 0.5 * float(self.box.min())
@@ -112,7 +116,8 @@ class Periodic(Geometry, name="periodic"):
         else:
             reach = 5.0 * b
             if n is not None:
-                reach = max(3.0 * b, (3 * self.NEIGHBOURS * self.volume / (4 * np.pi * n)) ** (1 / 3))
+                k = self.NEIGHBOURS if neighbours is None else neighbours
+                reach = max(3.0 * b, (3 * k * self.volume / (4 * np.pi * n)) ** (1 / 3))
                 reach = 0.5 * b * np.ceil(reach / (0.5 * b))
             reach = min(reach, 0.98 * half)
             xi = np.sqrt(ln) / max(reach - 2 * b, 1e-3 * b)
@@ -125,7 +130,7 @@ class Periodic(Geometry, name="periodic"):
         # the fast split needs minimum images within r_cut and at least one radius of real space beyond contact
         self.fast = bool(self.r_cut < half and self.r_cut - 2 * b >= b)
         self.modes = tuple(int(2 * np.ceil(self.k_cut * L / (2 * np.pi)) + 2) for L in self.box)
-        self._tab = self._mult = None
+        self._tab, self._mult = self._cache.setdefault(self.xi, [None, None])
 
     def ewald_parameters(self, n: int | None = None) -> dict:
         """Parameters of the fast split Ewald action for N spheres: ``tol``, splitting ``xi`` [1/length], real-space
@@ -151,7 +156,7 @@ class Periodic(Geometry, name="periodic"):
             r[0] = 1e-9 * b  # the r -> 0 limit of the smooth overlap form
             tab = np.ascontiguousarray(np.stack(_e.real_radial(r, b, self.viscosity, self.xi), 1))
             st, sr = _e.self_real(b, self.viscosity, self.xi)
-            self._tab = (tab, dr, per, st, sr)
+            self._tab = self._cache[self.xi][0] = (tab, dr, per, st, sr)
         return self._tab
 
     def _wave_multiplier(self):
@@ -168,6 +173,7 @@ class Periodic(Geometry, name="periodic"):
             safe = np.where(k2 > 0, k2, 1.0)
             eta = self.viscosity
             self._mult = (k, h * s * s / (eta * safe), h * s * f / (2 * eta * safe), h * f * f / (4 * eta))
+            self._cache[self.xi][1] = self._mult
         return self._mult
 
     def _nufft_accuracy(self) -> tuple[float, float]:
@@ -343,7 +349,7 @@ class Periodic(Geometry, name="periodic"):
         m = 1 if size is None else int(size)
         if m < 1:
             raise ValueError(f"size must be a positive integer or None, got {size!r}")
-        self._configure(n)
+        self._configure(n, self.NOISE_NEIGHBOURS)
         if not self.fast:
             chol = np.linalg.cholesky(self.mobility_matrix(pos))
             out = rng.standard_normal((m, 6 * n)) @ chol.T
