@@ -24,6 +24,10 @@ or through the registry, ``make_integrator(kind, geometry, **kw)`` with ``kind``
   spheres in the plane z = 0. Kind-specific: ``drift`` (bool).
 * ``"fixed_orientation"`` (:func:`.dipoles.make_fixed_orientation_integrator`): compiled, hydrodynamically
   interacting spheres with one fixed orientation in 3D. Kind-specific: ``orientation``.
+* ``"steric"`` (:func:`.steric.make_steric_integrator`): compiled dry active spheres (one-body mobilities) with a
+  WCA repulsion in a periodic box (``particles.periodic.Periodic``; cell and Verlet lists, parallel over the
+  particles of a realization); positions stored modulo the box, crossings in ``state.images``. Kind-specific:
+  ``plane``, ``skin``.
 
 Common parameters (the same meaning for every kind):
 
@@ -642,7 +646,8 @@ class _Registry(Mapping):
 KINDS = _Registry({"ideal": (".integrators", "make_ideal_integrator"),
                    "hydrodynamic": (".hydro", "make_hydrodynamic_integrator"),
                    "monolayer": (".monolayer", "make_monolayer_integrator"),
-                   "fixed_orientation": (".dipoles", "make_fixed_orientation_integrator")})
+                   "fixed_orientation": (".dipoles", "make_fixed_orientation_integrator"),
+                   "steric": (".steric", "make_steric_integrator")})
 
 
 def make_integrator(kind: str, geometry, **kw):

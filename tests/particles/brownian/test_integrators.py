@@ -25,7 +25,11 @@ SETUP = {
                       bad_slip="V5s"),
     "fixed_orientation": dict(field=F.SphericalConfinement(4.0, 1.0), extra=dict(orientation=(0.0, 0.0, 1.0)),
                               bad_field=F.HarmonicTraps(1.0), bad_slip="V3t"),
+    "steric": dict(field=F.WCA(1.0, 2.0) + F.HarmonicTraps(300.0, centres=[[-1.5, 0, 0], [1.5, 0, 0]]), extra={},
+                   bad_field=F.SoftWalls(1.0, 0.0, 5.0), bad_slip="V2s"),
 }
+#: the geometry of each kind where it is not FLUID (the steric kind needs a periodic box)
+GEOMETRY = {"steric": particles.Periodic(1.0, 1 / (6 * np.pi), box=10.0)}
 
 
 def _config(kind):
@@ -42,7 +46,7 @@ def _config(kind):
 
 
 def test_registry():
-    assert set(KINDS) == {"ideal", "hydrodynamic", "monolayer", "fixed_orientation"}
+    assert set(KINDS) == {"ideal", "hydrodynamic", "monolayer", "fixed_orientation", "steric"}
     assert KINDS["ideal"] is make_ideal_integrator
     with pytest.raises(ValueError, match="kind must be one of"):
         make_integrator("brownian", FLUID, kT=1.0, dt=1e-3)
@@ -59,8 +63,8 @@ def test_one_signature(kind):
     for name in ("kT", "dt"):
         assert params[name].kind is inspect.Parameter.KEYWORD_ONLY and params[name].default is inspect.Parameter.empty
     s = SETUP[kind]
-    init, step = make_integrator(kind, FLUID, kT=0.5, dt=1e-3, v0=0.3, omega=0.0, slip=None, fields=s["field"],
-                                 max_jump=1.0, **s["extra"])
+    init, step = make_integrator(kind, GEOMETRY.get(kind, FLUID), kT=0.5, dt=1e-3, v0=0.3, omega=0.0, slip=None,
+                                 fields=s["field"], max_jump=1.0, **s["extra"])
     pos, ori = _config(kind)
     state = init(pos, ori, realizations=None, seed=2, first=0)
     assert isinstance(state, EnsembleState) and state.positions.shape == (M, N, 3) and len(state.rng) == M
@@ -77,11 +81,14 @@ def test_one_error(kind):
     s = SETUP[kind]
     kw = dict(kT=0.5, dt=1e-3, fields=s["field"], **s["extra"])
     pos, ori = _config(kind)
-    init, step = make_integrator(kind, FLUID, **kw)
+    init, step = make_integrator(kind, GEOMETRY.get(kind, FLUID), **kw)
     ref = step(init(pos, ori, seed=7), 3)
     step(ref, 5)
     state = step(init(pos, ori, seed=7), 3)
-    state.positions[1, 1, 0] = 1e4  # the restoring force moves it far more than max_jump = radius in one step
+    if kind == "steric":  # wrapped positions: 5 away from its (minimum-image) trap centre, 1.5 kT... per step
+        state.positions[1, 1, 0] += 5.0
+    else:
+        state.positions[1, 1, 0] = 1e4  # the restoring force moves it far more than max_jump = radius in one step
     before = state.positions[1].copy()
     before_ori = state.orientations[1].copy()
     with pytest.raises(SimulationError) as err:
@@ -100,20 +107,21 @@ def test_one_error(kind):
 @pytest.mark.parametrize("kind", list(KINDS))
 def test_bad_input_names_the_parameter(kind):
     s = SETUP[kind]
+    geo = GEOMETRY.get(kind, FLUID)
     with pytest.raises(ValueError, match="dt"):
-        make_integrator(kind, FLUID, kT=1.0, dt=0.0, **s["extra"])
+        make_integrator(kind, geo, kT=1.0, dt=0.0, **s["extra"])
     with pytest.raises(ValueError, match="dt"):
-        make_integrator(kind, FLUID, kT=1.0, dt=-1e-3, **s["extra"])
+        make_integrator(kind, geo, kT=1.0, dt=-1e-3, **s["extra"])
     with pytest.raises(ValueError, match="kT"):
-        make_integrator(kind, FLUID, kT=-1.0, dt=1e-3, **s["extra"])
+        make_integrator(kind, geo, kT=-1.0, dt=1e-3, **s["extra"])
     with pytest.raises(ValueError, match="v0"):
-        make_integrator(kind, FLUID, kT=1.0, dt=1e-3, v0=np.inf, **s["extra"])
+        make_integrator(kind, geo, kT=1.0, dt=1e-3, v0=np.inf, **s["extra"])
     with pytest.raises(ValueError, match="max_jump"):
-        make_integrator(kind, FLUID, kT=1.0, dt=1e-3, max_jump=0.0, **s["extra"])
+        make_integrator(kind, geo, kT=1.0, dt=1e-3, max_jump=0.0, **s["extra"])
     with pytest.raises(ValueError, match="fields"):
-        make_integrator(kind, FLUID, kT=1.0, dt=1e-3, fields=s["bad_field"], **s["extra"])
+        make_integrator(kind, geo, kT=1.0, dt=1e-3, fields=s["bad_field"], **s["extra"])
     with pytest.raises(ValueError, match=s["bad_slip"]):
-        make_integrator(kind, FLUID, kT=1.0, dt=1e-3, slip={s["bad_slip"]: 0.5}, **s["extra"])
+        make_integrator(kind, geo, kT=1.0, dt=1e-3, slip={s["bad_slip"]: 0.5}, **s["extra"])
 
 
 def test_slip_refusal_lists_the_supported_modes():
