@@ -2,9 +2,9 @@
 full Brownian step with hydrodynamics in a periodic box, at N = 10^4 spheres, volume fraction 0.1, tol 1e-4.
 
 Printed against baselines measured in the same run:
-* the FFT floor: 12 complex 3D FFTs (6 components forward and back) on finufft's fine grid (2x the Fourier modes per
-  axis, its default upsampling), by scipy.fft with the same threads -- the issue's "within 10x of the FFTs on its
-  grid";
+* the FFT floor: 12 complex 3D FFTs (6 components forward and back) on finufft's fine grid (1.25x the Fourier modes
+  per axis down to tol 1e-8, else 2x), by scipy.fft with the same threads -- the issue's "within 10x of the FFTs on
+  its grid";
 * the dense Ewald reference on a small N (its cost per pair, extrapolated quadratically to N is printed);
 * PyStokes' periodic Ewald mobility (``pip install .[bench]``; skipped without it) at N = 1000, non-overlapping
   spheres (PyStokes has no overlap form), its splitting xi = 3.5/L with one box of images and 10 modes per axis
@@ -57,7 +57,8 @@ def main(n=10_000, tol=1e-4, phi=0.1):
     real = _best(lambda: g._real_apply(np.mod(p, g.box), f, t))
     pairs = _best(lambda: g._pairs(np.mod(p, g.box)))
     wave = _best(lambda: g._wave_apply(np.mod(p, g.box), f, t))
-    fine = tuple(2 * m for m in g.modes)
+    up = g._nufft_accuracy()[1]
+    fine = tuple(scipy.fft.next_fast_len(int(np.ceil(up * m))) for m in g.modes)
     grid = np.zeros((6,) + fine, complex)
     workers = numba.get_num_threads()
     fft = _best(lambda: scipy.fft.ifftn(scipy.fft.fftn(grid, axes=(1, 2, 3), workers=workers), axes=(1, 2, 3),
