@@ -213,6 +213,7 @@ def test_readme_python_examples_run():
     assert abs(r2 - 19 / 6) < 5 * se  # the README's claim: exact 3.1667
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_linear_system_convergence_example_reaches_the_exact_results(tmp_path):
     script = ROOT / "examples" / "linear_system_convergence.py"
     out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--max-order", "8"],

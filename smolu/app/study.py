@@ -448,6 +448,12 @@ def _geometry_rules(d: dict, ad, errors: list) -> None:
                       f"{_suggest(name, valid)}")
         return
     cls = geometry.get(name)
+    if "box" in __import__("inspect").signature(cls).parameters:
+        usable = [n for n in valid if "box" not in __import__("inspect").signature(geometry.get(n)).parameters]
+        errors.append(f"physics.geometry = {name!r} (a periodic box) is not available in study files yet (no "
+                      f"physics.box key): build particles.Periodic(radius, viscosity, box) in Python, or choose one "
+                      f"of {', '.join(usable)}")
+        return
     takers = [n for n in valid if _takes_viscosity_ratio(geometry.get(n))]
     if _takes_viscosity_ratio(cls):
         if ratio is None:

@@ -206,6 +206,7 @@ def test_periodic_3d_kernels_converge_to_the_free_space_sums():
             assert r128 < 3e-4 and r64 / r128 > 20, (mode, r64, r128)
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_monolayer_equals_the_kz_integral_of_the_3d_transforms():
     """``slip_fourier_monolayer`` = ``(1/2 pi) Int dk_z slip_fourier_3d(q, k_z)`` by adaptive quad_vec (to 1e-12,
     k_z < 400, the integrand falls as k_z^-4 and oscillates): measured <= 1e-13 for 2s, 3t, 3s at b = 0.7; 3a and 4a
@@ -377,6 +378,7 @@ def test_periodic_wall_monolayer_keeps_the_mean_mobility():
     assert errs[1] < 0.06 and errs[0] / errs[1] > 6, errs
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 @pytest.mark.parametrize("boundary, h, L, ratio", [("wall", 1.0, (20.0, 40.0), 20), ("free_surface", 0.5, (24.0, 48.0), 6)])
 def test_periodic_monolayer_slip_above_a_boundary_converges_to_free_space(boundary, h, L, ratio):
     """Mean field with 2s + 3t slip (unbounded Fourier kernels plus the image ones of particles.greens.plane_fourier on

@@ -90,6 +90,7 @@ def _check_sedimentation(with_drift, without_drift, em_bias):
     return (z_d, se_d), (z_n, se_n), (diff, se_diff)
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_ideal_sedimentation_relaxes_to_boltzmann_only_with_the_drift(monkeypatch):
     """Gravity above the free surface with a soft steric wall: the ideal path with the kT div(mu) drift relaxes to
     exp(-(U_g + U_wall)/kT); without it (the geometry's one-body divergence patched to zero) to

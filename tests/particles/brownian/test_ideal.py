@@ -160,6 +160,7 @@ def test_trap_fourth_moment(plane):
     assert abs(mean - 3 * want["x2"] ** 2) > 5 * se
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_sedimentation_tail_2d():
     """ABPs sedimenting onto a wall in the vertical xz-plane: decay length of the exponential tail and
     its polar order <p_z> against the exact Mathieu condition (particles.exact). Start from the
@@ -195,6 +196,7 @@ def test_sedimentation_tail_2d():
     assert abs(pz.mean() - tail.polar_order) < 5 * pz.std() / np.sqrt(sel.sum()) + 0.01
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_sedimentation_tail_3d():
     """3D ABPs sedimenting onto a wall: tail decay length and <p_z> against the exact 3D condition
     (Legendre-Galerkin eigenvalue, particles.exact). Started from the predicted profile."""

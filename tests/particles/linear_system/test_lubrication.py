@@ -54,6 +54,7 @@ def test_lubrication_needs_an_order_and_refuses_slip_modes():
     assert abs(v[0, 0] / ((m["x11a"][0] - m["x12a"][0]) * GEO.mu_t) - 1) < 1e-10
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_wall_correction_makes_one_sphere_exact_at_any_order():
     """One sphere 0.1 b above a wall: order 2 alone is far off (the exact sphere-wall friction:
     particles.linear_system.sphere_wall); corrected it is the exact 6 x 6 friction."""

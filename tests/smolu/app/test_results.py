@@ -173,6 +173,7 @@ def test_switched_trap_evolution_resumes_to_the_same_bits(tmp_path, monkeypatch)
     np.testing.assert_array_equal(resumed, full)
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_switched_trap_study_particles_agree_with_the_continuum(tmp_path):
     """The shipped on/off-trap study (Rex-Loewen protocol): the continuum, stepped with the trap of each step's time,
     against 2e4 particles through the same time-dependent field, cell by cell at t_end (about 15 s; measured

@@ -312,7 +312,7 @@ def test_geometry_default_is_unbounded_and_unchanged():
     assert type(st.geometry) is particles.Unbounded and "_coefficient_cache" not in eq.__dict__  # the closed form
 
 
-@pytest.mark.parametrize("name", [n for n in particles.geometry.names() if n != "unbounded"])
+@pytest.mark.parametrize("name", [n for n in particles.geometry.names() if not particles.geometry.get(n).uniform])
 def test_geometry_key_builds_the_plane_geometry_once(name):
     """physics.geometry names the registered geometry that Study.geometry builds once; the model gets it, with
     [physics.slip] acting in the continuum (the lone swimmer's image), and equals the hand-built model."""
@@ -335,6 +335,8 @@ def test_geometry_key_builds_the_plane_geometry_once(name):
 
 
 @pytest.mark.parametrize("change, message", [
+    ({"physics.geometry": "periodic"}, "physics.geometry = 'periodic' (a periodic box) is not available in study "
+                                       "files yet"),
     ({"physics.geometry": "wal"}, "physics.geometry = 'wal' is not a known geometry: choose one of "
                                   + ", ".join(particles.geometry.names())),
     ({"physics.geometry": "unbounded", "physics.viscosity_ratio": 2.0},

@@ -91,6 +91,7 @@ def test_passive_spheres_on_the_wall_agree_and_the_ito_drift_matters(tmp_path, m
     assert c["near_wall"]["fraction_z"] > 6 and moment_z(bad, "mean_height") < -6
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_active_spheres_on_the_wall_agree_and_mu_of_z_matters(tmp_path):
     """Active neutral swimmers (v0 = 3): particles against the continuum on the Wall; the continuum with bulk
     mobilities (physics.geometry = unbounded: no mu(z), no image propulsion; the same fields) misses the

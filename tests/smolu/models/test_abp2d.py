@@ -277,6 +277,7 @@ def test_steady_currents_in_a_trap(omega):
         assert np.sign(azimuthal) == np.sign(omega) and abs(azimuthal) > 100 * radial
 
 
+@pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_nonseparable_anisotropic_trap_moments_converge_to_the_exact_ones():
     """An active particle in the non-separable potential U = (x^2 + 2 y^2 + x y)/2 (a user Potential, forces by
     finite differences at the cell faces): the moment hierarchy closes at second order, A = <r p^T> =
