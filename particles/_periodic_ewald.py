@@ -189,6 +189,15 @@ def lattice_vectors(box, k_cut):
     return k[np.einsum("ka,ka->k", k, k) <= k_cut * k_cut]
 
 
+def _dense_cutoffs(b, box, xi, tol):
+    """``(xi, r_cut, k_cut)`` of the dense sums: xi default ``6/min(L)``, real space to
+    ``2b + (sqrt(log(1/tol)) + 2)/xi``, wave vectors to ``H(k) < tol``."""
+    if xi is None:
+        xi = 6.0 / box.min()
+    ln = np.log(1 / tol)
+    return xi, 2 * b + (np.sqrt(ln) + 2.0) / xi, 2 * xi * np.sqrt(ln + 2 * np.log(ln))
+
+
 def dense_mobility(pos, b, eta, box, xi=None, tol: float = 1e-14):
     """Grand mobility (6N, 6N) of spheres at ``pos`` (N, 3) in the periodic ``box`` by explicit Ewald sums (the slow
     reference, O(N^2) with every image and wave vector): ``xi`` the splitting parameter (default ``6/min(L)``);
@@ -198,11 +207,7 @@ def dense_mobility(pos, b, eta, box, xi=None, tol: float = 1e-14):
     pos = np.asarray(pos, float)
     box = np.asarray(box, float)
     n = pos.shape[0]
-    if xi is None:
-        xi = 6.0 / box.min()
-    ln = np.log(1 / tol)
-    r_cut = 2 * b + (np.sqrt(ln) + 2.0) / xi
-    k_cut = 2 * xi * np.sqrt(ln + 2 * np.log(ln))
+    xi, r_cut, k_cut = _dense_cutoffs(b, box, xi, tol)
     # ---- real space: every image within r_cut
     d = pos[:, None, :] - pos[None, :, :]
     d = d - box * np.round(d / box)
@@ -284,11 +289,7 @@ def dense_inplane_divergence(pos, b, eta, box, normal, xi=None, tol: float = 1e-
     nrm = np.asarray(normal, float) / np.linalg.norm(normal)
     proj = np.eye(3) - np.outer(nrm, nrm)
     n = pos.shape[0]
-    if xi is None:
-        xi = 6.0 / box.min()
-    ln = np.log(1 / tol)
-    r_cut = 2 * b + (np.sqrt(ln) + 2.0) / xi
-    k_cut = 2 * xi * np.sqrt(ln + 2 * np.log(ln))
+    xi, r_cut, k_cut = _dense_cutoffs(b, box, xi, tol)
     trans, rot = np.zeros((n, 3)), np.zeros((n, 3))
     d = pos[:, None, :] - pos[None, :, :]
     d = d - box * np.round(d / box)

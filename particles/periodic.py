@@ -265,14 +265,6 @@ class Periodic(Geometry, name="periodic"):
         vw, ww = self._wave_apply(pos, f, t)
         return vr + vw, wr + ww
 
-    def rigid_body_motion(self, positions, forces=None, torques=None, modes=None) -> tuple[np.ndarray, np.ndarray]:
-        """``mu . (F, T)`` plus the self-propulsion ``(-V^(1s), -V^(2a)/b)`` of ``modes`` (:meth:`apply_propulsion`)."""
-        V, W = self.apply_mobility(positions, forces, torques)
-        if modes is not None:
-            va, wa = self.apply_propulsion(positions, modes)
-            V, W = V + va, W + wa
-        return V, W
-
     def apply_propulsion(self, positions, modes) -> tuple[np.ndarray, np.ndarray]:
         """Active velocities of the 1s and 2a modes, ``(-V^(1s), -V^(2a)/b)`` (they make no flow); the periodic
         pair propulsion of the modes with flows (2s, 3t, 3a, 3s, 4a) is not implemented and raises."""
