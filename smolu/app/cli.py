@@ -1,8 +1,10 @@
 """The ``smolu`` command: studies from TOML files, over the library functions of :mod:`smolu.app.results`.
 
 Exit codes: 0 success; 1 a study or run that cannot go on (one line on stderr naming the cause, no
-traceback); 2 a usage error or a feature that is not available yet; 130 interrupted (Ctrl-C; the run
-resumes from its checkpoints when started again).
+traceback); 2 a usage error or a feature that is not available yet; 3 the results are written but a trust
+check failed (:mod:`smolu.trust`; one line per failed check on stderr naming what to change; ``--accept-untrusted``
+or ``--quick`` exit 0 and record the acceptance in summary.json); 130 interrupted (Ctrl-C; the run resumes from
+its checkpoints when started again).
 """
 
 from __future__ import annotations
@@ -53,6 +55,10 @@ def _study_args(p: argparse.ArgumentParser, *, runs: bool = True) -> None:
                                                              "and continue it (the default continues one if present)")
         g.add_argument("--fresh", action="store_true", help="discard earlier results of this study in the folder")
         p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+        p.add_argument("--accept-untrusted", action="store_true",
+                       help="exit 0 even when a trust check fails (the failure stays in summary.json and summary.txt)")
+        p.add_argument("--keep-checkpoints", action="store_true",
+                       help="keep the checkpoint files after a successful run (default: removed)")
 
 
 def _dask_args(p: argparse.ArgumentParser) -> None:
@@ -95,6 +101,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("folder", type=pathlib.Path, help="results folder (or a study file: its output folder)")
     p.add_argument("--movie", action="store_true", help="also write movie.mp4 of a time evolution "
                                                         "(needs imageio-ffmpeg)")
+    p = sub.add_parser("export", parents=[common], help="write a results folder in the ecosystem's formats",
+                       description="Write the particles of ensemble.h5 as GSD (HOOMD-blue; OVITO) or extended XYZ, and "
+                                   "the continuum frames of fields.h5 as VTK (.vtu per frame and a ParaView .pvd).")
+    p.add_argument("folder", type=pathlib.Path, help="results folder")
+    p.add_argument("--format", dest="formats", action="append", choices=("gsd", "xyz", "vtk"),
+                   help="gsd, xyz or vtk (repeatable; default: every format the folder's files allow)")
     p = sub.add_parser("check", parents=[common], help="validate a study file without running it",
                        description="Validate a study file (keys, types, ranges, model rules, time-step bounds).")
     _study_args(p, runs=False)
@@ -146,11 +158,34 @@ def _folder(args, study):
     return ResultsFolder(path, study, fresh=args.fresh)
 
 
-def _report(folder) -> None:
+def _report(folder, args=None) -> int:
+    """Print the summary; remove the checkpoints (unless ``--keep-checkpoints``); return the exit code of the trust
+    verdict: 3 when a check failed, unless ``--accept-untrusted`` or ``--quick`` (a smoke test), which record the
+    acceptance in the summary."""
+    code = 0
+    if args is not None:
+        if not getattr(args, "keep_checkpoints", False):
+            folder.remove_checkpoints()
+        trust = folder.trust()
+        failed = [c for c in trust.get("checks", []) if not c["ok"]]
+        if failed:
+            why = "--accept-untrusted" if args.accept_untrusted else "--quick" if args.quick else None
+            if why:
+                folder.accept_untrusted(why)
+            else:
+                code = 3
     text = (folder / "summary.txt").read_text() if (folder / "summary.txt").exists() else ""
     if text:
         print(text, end="")
     log.info("results in %s", folder.path)
+    if code == 3:
+        for c in failed:
+            value = "nan" if c["value"] is None else f"{c['value']:.3g}"
+            print(f"smolu: untrusted: {c['section']}: {c['name']} = {value} (limit {c['limit']:.3g}): {c['advice']}",
+                  file=sys.stderr)
+        print(f"smolu: {len(failed)} trust check(s) failed; the results are in {folder.path}; --accept-untrusted "
+              "exits 0 with the flag kept in summary.json", file=sys.stderr)
+    return code
 
 
 def _draw(study, folder, *what, no_figures: bool = False) -> None:
@@ -178,39 +213,48 @@ def _cmd_run(args) -> int:
     folder = _folder(args, study)
     run_continuum(study, folder, quiet=args.quiet)
     _draw(study, folder, "continuum", no_figures=args.no_figures)
-    _report(folder)
-    return 0
+    return _report(folder, args)
 
 
 def _cmd_ensemble(args) -> int:
     from .results import run_ensemble
 
     study = _load(args)
-    _check_workers(args)
+    _check_workers(args, study)
     folder = _folder(args, study)
     run_ensemble(study, folder, quiet=args.quiet, scheduler=args.scheduler, workers=args.workers)
     _draw(study, folder, "ensemble", no_figures=args.no_figures)
-    _report(folder)
-    return 0
+    return _report(folder, args)
 
 
 def _cmd_compare(args) -> int:
     from .results import run_compare
 
     study = _load(args)
-    _check_workers(args)
+    _check_workers(args, study)
     folder = _folder(args, study)
     run_compare(study, folder, quiet=args.quiet, scheduler=args.scheduler, workers=args.workers)
     _draw(study, folder, "continuum", "ensemble", "compare", no_figures=args.no_figures)
-    _report(folder)
-    return 0
+    return _report(folder, args)
 
 
-def _check_workers(args) -> None:
+#: particle-steps below which a local Dask cluster does not pay: the ideal path runs 1.4e7 particle-steps/s on 2
+#: cores (bench/bench_ideal.py), so 1e9 is about 70 s serial, against 10-20 s to start the workers and compile there
+SMALL_WORK = 1e9
+
+
+def _check_workers(args, study=None) -> None:
     from .study import StudyError
 
     if args.workers is not None and args.workers < 1:
         raise StudyError(f"--workers must be >= 1, got {args.workers}")
+    ens = study["ensemble"] if study is not None else None
+    if args.workers is not None and ens is not None and not ens["hydrodynamics"]:
+        work = ens["realizations"] * ens["particles"] * ens["steps"]
+        if work < SMALL_WORK:
+            log.warning("warning: --workers %d: %.2g particle-steps (about %.0f s on one core of the ideal path) is too "
+                        "little work to pay for starting %d Dask workers and compiling there (10-20 s); it will likely "
+                        "run faster without --workers", args.workers, work, work / 1.4e7, args.workers)
 
 
 def _cmd_closure_test(args) -> int:
@@ -220,8 +264,7 @@ def _cmd_closure_test(args) -> int:
     folder = _folder(args, study)
     run_closure_test(study, folder, quiet=args.quiet)
     _draw(study, folder, "hydrodynamics")
-    _report(folder)
-    return 0
+    return _report(folder, args)
 
 
 def _cmd_plot(args) -> int:
@@ -235,6 +278,16 @@ def _cmd_plot(args) -> int:
     if not folder.is_dir():
         raise FileNotFoundError(f"results folder {folder} does not exist")
     for p in plots.plot_folder(folder, movie=args.movie):
+        print(p)
+    return 0
+
+
+def _cmd_export(args) -> int:
+    from .results import export_folder
+
+    if not args.folder.is_dir():
+        raise FileNotFoundError(f"results folder {args.folder} does not exist")
+    for p in export_folder(args.folder, formats=args.formats):
         print(p)
     return 0
 
@@ -264,7 +317,7 @@ def _cmd_schema(args) -> int:
 
 
 COMMANDS = {"run": _cmd_run, "ensemble": _cmd_ensemble, "compare": _cmd_compare, "closure-test": _cmd_closure_test,
-            "plot": _cmd_plot, "check": _cmd_check, "schema": _cmd_schema}
+            "plot": _cmd_plot, "export": _cmd_export, "check": _cmd_check, "schema": _cmd_schema}
 
 
 def main(argv=None) -> int:

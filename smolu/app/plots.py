@@ -21,7 +21,7 @@ from .schema import NotAvailableError
 from .storage import atomic_path, read_fields, read_study
 
 __all__ = ["density_map", "profile", "moment_series", "particles_vs_continuum", "plot_continuum", "plot_ensemble",
-           "plot_compare", "plot_hydrodynamics", "plot_folder", "write_movie", "subplots"]
+           "plot_compare", "plot_hydrodynamics", "plot_folder", "write_movie", "movie_scales", "subplots"]
 
 log = logging.getLogger("smolu")
 
@@ -226,10 +226,24 @@ def plot_folder(folder, *, movie: bool = False) -> list[pathlib.Path]:
     return out
 
 
-def write_movie(path, times, fields, *, model: str | None = None, fps: int = 8) -> pathlib.Path:
+def movie_scales(maps, scale: str = "frame"):
+    """``[(vmin, vmax, log?)]`` of each frame of a movie: ``"frame"`` rescales every frame to its own peak (a
+    spreading or decaying density stays visible), ``"log"`` one logarithmic scale over 4 decades below the overall
+    peak, ``"global"`` one linear scale to the overall peak."""
+    if scale not in ("frame", "log", "global"):
+        raise ValueError(f"scale must be 'frame', 'log' or 'global', got {scale!r}")
+    top = float(max(np.max(m) for m in maps))
+    if scale == "frame":
+        return [(0.0, float(np.max(m)) or 1.0, False) for m in maps]
+    if scale == "log":
+        return [(1e-4 * top, top, True)] * len(maps)
+    return [(0.0, top, False)] * len(maps)
+
+
+def write_movie(path, times, fields, *, model: str | None = None, fps: int = 8, scale: str = "frame") -> pathlib.Path:
     """An mp4 of the density of each frame (``model``: its adapter's map, e.g. rho(x, y); None: the field, summed
     over its third axis) with the ffmpeg binary of the optional ``imageio-ffmpeg`` package
-    (``pip install "smolu[movie]"``)."""
+    (``pip install "smolu[movie]"``); ``scale`` as in :func:`movie_scales` (the title gives each frame's peak)."""
     try:
         import imageio_ffmpeg
     except ImportError:
@@ -244,17 +258,24 @@ def write_movie(path, times, fields, *, model: str | None = None, fps: int = 8) 
     else:
         maps = [f.data if f.data.ndim == 2 else f.data.sum(axis=2) for f in fields]
     extent = [*g.axes_bounds[0], *g.axes_bounds[1]]
-    vmax = float(max(np.max(m) for m in maps))
+    scales = movie_scales(maps, scale)
     fig, ax = subplots(figsize=(6.4, 4.8), dpi=100, constrained_layout=False)
-    im = density_map(ax, maps[0], extent, vmax=vmax, title="")
+    im = density_map(ax, maps[0], extent, vmax=scales[0][1], title="")
+    if scales[0][2]:
+        from matplotlib.colors import LogNorm
+
+        im.set_norm(LogNorm(vmin=scales[0][0], vmax=scales[0][1]))
     fig.canvas.draw()
     w, h = fig.canvas.get_width_height()
     with atomic_path(path) as tmp:
         writer = imageio_ffmpeg.write_frames(str(tmp), (w, h), fps=fps, macro_block_size=1, output_params=["-f", "mp4"])
         writer.send(None)
-        for t, m in zip(times, maps):
-            im.set_data(np.asarray(m).T)
-            ax.set_title(f"t = {t:.3g}")
+        for t, m, (lo, hi, log_scale) in zip(times, maps, scales):
+            data = np.asarray(m).T
+            im.set_data(np.clip(data, lo, None) if log_scale else data)
+            if not log_scale:
+                im.set_clim(lo, hi)
+            ax.set_title(f"t = {t:.3g}, peak {float(np.max(m)):.3g}")
             fig.canvas.draw()
             writer.send(np.asarray(fig.canvas.buffer_rgba())[..., :3].tobytes())
         writer.close()

@@ -5,6 +5,7 @@ One folder per study (``output.folder``, default ``results/<name>``)::
     study.toml            the study file as given;  study.json: the validated study (defaults, overrides)
     fields.h5             continuum fields, py-pde FileStorage (``pde.FileStorage(path).items()`` reads it)
     continuum.ckpt.h5     state of a time evolution every ``numerics.checkpoint_every`` steps
+    moments.h5            the continuum's moments at every saved frame of a time evolution (also in summary.json)
     ensemble.h5           ensemble estimators (particles.brownian.estimators.save/load groups)
     ensemble.ckpt.h5      ensemble checkpoint (particles.brownian.ensemble, bit-exact resume)
     compare.h5            particle vs continuum per cell (groups ``xy``, ``xtheta`` or ``zu``)
@@ -35,7 +36,8 @@ from .storage import atomic_path, package_version, read_fields
 from .study import Study, build_equation, build_grid, build_initial, ensemble_setup, time_grid
 
 __all__ = ["ResultsFolder", "package_version", "atomic_path", "run_continuum", "run_ensemble", "run_compare",
-           "run_closure_test", "run_hydro_compare", "read_fields", "continuum_summary", "ensemble_summary"]
+           "run_closure_test", "run_hydro_compare", "read_fields", "continuum_summary", "ensemble_summary",
+           "export_folder"]
 
 log = logging.getLogger("smolu")
 
@@ -69,9 +71,18 @@ class ResultsFolder:
                                                   "smolu_version": package_version()}, indent=1, default=str))
 
     def _remove_results(self):
-        for name in (*self.CHECKPOINTS, "fields.h5", "ensemble.h5", "compare.h5", "summary.json", "summary.txt"):
+        for name in (*self.CHECKPOINTS, "fields.h5", "moments.h5", "ensemble.h5", "compare.h5", "summary.json",
+                     "summary.txt"):
             (self.path / name).unlink(missing_ok=True)
         for p in self.path.glob("ensemble.ckpt.*.h5"):  # per-chunk checkpoints of distributed runs
+            p.unlink()
+
+    def remove_checkpoints(self) -> None:
+        """Remove the checkpoint files (after a successful run: the finished results are in fields.h5 and
+        ensemble.h5, from which a rerun re-analyses without recomputing)."""
+        for name in self.CHECKPOINTS:
+            (self.path / name).unlink(missing_ok=True)
+        for p in self.path.glob("ensemble.ckpt.*.h5"):
             p.unlink()
 
     def __truediv__(self, name) -> pathlib.Path:
@@ -119,21 +130,58 @@ class ResultsFolder:
         return target
 
     # ------------------------------------------------------------------ summary
-    def update_summary(self, section: str, lines: list[str], values: dict) -> None:
-        """Replace one section (``continuum``, ``ensemble``, ``compare``) of summary.json/summary.txt."""
+    def update_summary(self, section: str, lines: list[str], values: dict, checks=None) -> None:
+        """Replace one section (``continuum``, ``ensemble``, ``compare``) of summary.json/summary.txt, with its trust
+        ``checks`` (:class:`smolu.trust.Check`); ``summary.json["trust"]`` holds every section's checks and
+        ``ok`` (all of them pass)."""
         p = self.path / "summary.json"
         data = json.loads(p.read_text()) if p.exists() else {}
-        data[section] = {"lines": lines, "values": values}
+        data[section] = {"lines": lines, "values": values,
+                         "trust": [c.as_dict() for c in checks] if checks is not None else []}
+        data.get("trust", {}).pop("accepted", None)  # a new result is judged afresh
+        self._write_summary(data)
+
+    def accept_untrusted(self, why: str) -> None:
+        """Record in the summary that failed trust checks were accepted (``--accept-untrusted``, ``--quick``)."""
+        p = self.path / "summary.json"
+        if p.exists():
+            data = json.loads(p.read_text())
+            data.setdefault("trust", {})["accepted"] = why
+            self._write_summary(data)
+
+    def trust(self) -> dict:
+        """``summary.json["trust"]``: ``{"ok", "checks": [...with "section"], "accepted"?}`` ({} without a summary)."""
+        p = self.path / "summary.json"
+        return json.loads(p.read_text()).get("trust", {}) if p.exists() else {}
+
+    def _write_summary(self, data: dict) -> None:
+        checks = [{"section": sec, **c} for sec in _SECTIONS if sec in data for c in data[sec].get("trust", [])]
+        accepted = data.get("trust", {}).get("accepted")
+        data["trust"] = {"ok": all(c["ok"] for c in checks), "checks": checks}
+        if accepted:
+            data["trust"]["accepted"] = accepted
         self.write_text("summary.json", json.dumps(data, indent=1, default=_json_default))
         head = [f"study {self.study.name} (model {self.study.model}), smolu {package_version()}",
                 f"folder {self.path}"]
         if self.study.overrides:
             head.append("overrides: " + ", ".join(f"{k} = {json.dumps(v)}" for k, v in self.study.overrides.items()))
         body = []
-        for sec in ("continuum", "ensemble", "compare", "hydrodynamics"):
+        for sec in _SECTIONS:
             if sec in data:
                 body += ["", f"[{sec}]", *data[sec]["lines"]]
+        failed = [c for c in checks if not c["ok"]]
+        body += ["", "[trust]", f"{len(checks) - len(failed)} of {len(checks)} checks pass" + (
+            f"; FAILED (accepted: {accepted}):" if failed and accepted else "; FAILED:" if failed else "")]
+        body += [f"  {c['section']}: {c['name']} = {_fmt(c['value'])} (limit {c['limit']:.3g}): {c['advice']}"
+                 for c in failed]
         self.write_text("summary.txt", "\n".join(head + body) + "\n")
+
+
+_SECTIONS = ("continuum", "ensemble", "compare", "hydrodynamics")
+
+
+def _fmt(v) -> str:
+    return "nan" if v is None else f"{v:.3g}"
 
 
 def _json_default(v):
@@ -244,23 +292,54 @@ def _evolve(study: Study, folder: ResultsFolder, eq, grid, *, quiet: bool):
     return frame_times, [state(d) for d in frames]
 
 
+def _previous_values(folder: ResultsFolder, section: str) -> dict:
+    p = folder / "summary.json"
+    return json.loads(p.read_text()).get(section, {}).get("values", {}) if p.exists() else {}
+
+
+def _finished_evolution(folder: ResultsFolder):
+    """``(times, fields)`` of a finished time evolution of this study in the folder (fields.h5 written, no
+    checkpoint left, or the checkpoint at the last step), else None. The folder holds only this study's results
+    (:class:`ResultsFolder` refuses another study), so the file is this study's."""
+    path = folder / "fields.h5"
+    ck = folder / "continuum.ckpt.h5"
+    if not path.exists() or ck.exists():
+        return None
+    times, fields, _ = read_fields(path)
+    return list(times), fields
+
+
 def run_continuum(study: Study, folder: ResultsFolder, *, quiet: bool = False) -> dict:
     """Solve the continuum study (steady state or time evolution), write fields.h5 and the summary section
     ``continuum``; returns the summary values (``field`` holds the final state, ``equation`` the model). The
     figures are drawn by the caller (:func:`smolu.app.plots.plot_continuum`)."""
+    from . import trust as TR
+
     t0 = time.perf_counter()
-    grid = build_grid(study)
-    eq = build_equation(study)
     solver = study["numerics"]["solver"]
-    if solver == "steady":
-        log.info("steady state of %s on a %s grid", study.model, "x".join(map(str, grid.shape)))
-        try:
-            fields = [study.adapter.solve_steady(study, eq, grid)]
-        except ValueError as e:
-            raise StudyError(f"[numerics] of model {study.model!r}: {e}") from None
-        times = [0.0]
-    else:
-        times, fields = _evolve(study, folder, eq, grid, quiet=quiet)
+    finished = None
+    with TR.record_warnings() as rec:
+        grid = build_grid(study)
+        eq = build_equation(study)
+        if solver == "steady":
+            log.info("steady state of %s on a %s grid", study.model, "x".join(map(str, grid.shape)))
+            try:
+                fields = [study.adapter.solve_steady(study, eq, grid)]
+            except ValueError as e:
+                raise StudyError(f"[numerics] of model {study.model!r}: {e}") from None
+            times = [0.0]
+        else:
+            finished = _finished_evolution(folder)
+            if finished is not None:
+                times, fields = finished
+                log.info("reusing the finished %s evolution in %s (--fresh recomputes it)", solver, folder / "fields.h5")
+            else:
+                times, fields = _evolve(study, folder, eq, grid, quiet=quiet)
+    messages = rec.messages()
+    if solver != "steady" and finished is not None:  # the warnings of the run that computed it
+        messages = _previous_values(folder, "continuum").get("model_warnings", messages)
+    for m in messages:
+        log.warning("warning: %s", m)
     elapsed = time.perf_counter() - t0
     if study["output"]["fields"]:
         folder.write_fields(times, fields, info={"solver": solver, "model": study.model})
@@ -268,10 +347,39 @@ def run_continuum(study: Study, folder: ResultsFolder, *, quiet: bool = False) -
     if solver != "steady":
         values["t_end"] = times[-1]
         lines.insert(0, f"{solver} evolution to t = {times[-1]:g} ({len(times)} frames)")
+        values["series"] = _moment_series(study, eq, times, fields)
+        folder.write_h5("moments.h5", {"series": ({k: np.asarray(v, float) for k, v in values["series"].items()},
+                                                  {"columns": "one value per saved frame"})})
+    t1 = time.perf_counter()
+    coarse, coarse_field = TR.coarse_summary(study, with_field=True)
+    order = 2 if study["numerics"]["scheme"] == "central" else 1
+    err_field = TR.error_field(fields[-1], coarse_field, order)
+    values["discretisation_error"] = TR.discretisation_errors(
+        {k: values[k] for k in study.adapter.accuracy_keys + tuple(k for k, _ in study.adapter.compare_moments)
+         if k in values}, coarse, order)
+    checks = TR.continuum_checks(study, eq, fields[-1], values, coarse, messages)
+    if coarse is not None:
+        lines.append("discretisation error (Richardson, grid coarser by 2): " + (", ".join(
+            f"{k} {v:.2g}" for k, v in values["discretisation_error"].items()) or "none of the summary values")
+            + f" ({time.perf_counter() - t1:.2f} s)")
     lines.append(f"solved in {elapsed:.2f} s")
     values["seconds"] = elapsed
-    folder.update_summary("continuum", lines, values)
-    return {**values, "field": fields[-1], "equation": eq}
+    values["model_warnings"] = messages
+    folder.update_summary("continuum", lines, values, checks)
+    return {**values, "field": fields[-1], "equation": eq, "trust": checks, "error_field": err_field}
+
+
+def _moment_series(study: Study, eq, times, fields) -> dict:
+    """``{"time": [...], key: [...]}``: the continuum's summary values of every saved frame of a time evolution (the
+    adapter's ``accuracy_keys`` and compared moments that it reports), in summary.json and moments.h5."""
+    ad = study.adapter
+    keys = [k for k in (*ad.accuracy_keys, *(k for k, _ in ad.compare_moments)) if not k.startswith("pressure")]
+    rows = [continuum_summary(study, eq, f)[0] for f in fields]
+    series = {"time": [float(t) for t in times]}
+    for k in dict.fromkeys(keys):
+        if all(np.isscalar(r.get(k)) for r in rows):
+            series[k] = [float(r[k]) for r in rows]
+    return series
 
 
 def continuum_summary(study: Study, eq, field) -> tuple[dict, list[str]]:
@@ -325,6 +433,11 @@ def run_ensemble(study: Study, folder: ResultsFolder, *, quiet: bool = False, sc
     series_path = _ensemble_series_path(folder)
     series = json.loads(series_path.read_text()) if series_path.exists() else []
     done, ck_state = 0, None
+    finished = None if ckpt.exists() else _finished_ensemble(folder, steps)
+    if finished is not None:
+        state, series = finished
+        log.info("reusing the finished ensemble in %s (--fresh reruns it)", folder / "ensemble.h5")
+        return _ensemble_results(study, folder, state, series, kind, 0.0, reused=True)
     if ckpt.exists():
         ck_state = read_checkpoint(ckpt)[0]
         done = ck_state.step
@@ -371,6 +484,43 @@ def run_ensemble(study: Study, folder: ResultsFolder, *, quiet: bool = False, sc
                         folder.write_text(series_path.name, json.dumps(series))
     elapsed = time.perf_counter() - t0
     folder.write_text(series_path.name, json.dumps(series))
+    return _ensemble_results(study, folder, state, series, kind, elapsed, resumed=bool(done))
+
+
+class _FinishedState:
+    """The final state of a finished ensemble read back from ensemble.h5 (positions, orientations, step, time)."""
+
+    def __init__(self, positions, orientations, step, time):
+        self.positions, self.orientations, self.step, self.time = positions, orientations, step, time
+
+
+def _finished_ensemble(folder: ResultsFolder, steps: int):
+    """``(state, series)`` of a finished ensemble of this study in the folder (ensemble.h5 at the last step), or
+    None."""
+    from particles.brownian import estimators
+
+    path = folder / "ensemble.h5"
+    if not path.exists():
+        return None
+    arrays, params = estimators.load(path, "final")
+    if int(params["step"]) != steps:
+        return None
+    ser, _ = estimators.load(path, "series")
+    keys = [k for k in ser if k not in ("step", "time")]
+    series = [{"step": int(ser["step"][i]), "time": float(ser["time"][i]),
+               **{k: [float(x) for x in ser[k][i]] for k in keys}} for i in range(len(ser["step"]))]
+    return _FinishedState(arrays["positions"], arrays["orientations"], int(params["step"]), float(params["time"])), series
+
+
+def _ensemble_results(study, folder, state, series, kind, elapsed, *, resumed=False, reused=False) -> dict:
+    """ensemble.h5, the summary section ``ensemble`` with its trust checks, and the returned values."""
+    from particles.brownian import estimators
+
+    from . import trust as TR
+
+    ens = study["ensemble"]
+    steps = ens["steps"]
+    centre = study.adapter.ensemble_centre(study)
     pos, ori = state.positions, state.orientations
     mo = estimators.moments(pos, ori, centres=centre)
     groups = {
@@ -389,11 +539,17 @@ def run_ensemble(study: Study, folder: ResultsFolder, *, quiet: bool = False, sc
                          {"names": list(names)})
     folder.write_h5("ensemble.h5", groups)
     values, lines = ensemble_summary(study, mo, kind, state)
-    lines.append(f"{ens['realizations']} realizations x {ens['particles']} particles x {steps} steps in "
-                 f"{elapsed:.1f} s{' (resumed)' if done else ''}")
-    values["seconds"] = elapsed
-    folder.update_summary("ensemble", lines, values)
-    return {**values, "state": state, "series": series}
+    if reused:
+        values["seconds"] = _previous_values(folder, "ensemble").get("seconds")
+        lines.append(f"{ens['realizations']} realizations x {ens['particles']} particles x {steps} steps (read "
+                     "back from ensemble.h5)")
+    else:
+        lines.append(f"{ens['realizations']} realizations x {ens['particles']} particles x {steps} steps in "
+                     f"{elapsed:.1f} s{' (resumed)' if resumed else ''}")
+        values["seconds"] = elapsed
+    checks = TR.ensemble_checks(study, values, series, kind)
+    folder.update_summary("ensemble", lines, values, checks)
+    return {**values, "state": state, "series": series, "trust": checks}
 
 
 def ensemble_summary(study: Study, mo: dict, kind: str, state) -> tuple[dict, list[str]]:
@@ -420,17 +576,28 @@ def run_compare(study: Study, folder: ResultsFolder, *, quiet: bool = False, sch
     """Continuum and ensemble of the same study (each resumed or rerun), then the particle-vs-continuum
     comparison on the continuum's cells (the adapter's ``compare``): compare.h5 and the summary section
     ``compare``; with ``[closure] name = "mean_field"`` also :func:`run_hydro_compare`."""
+    from . import trust as TR
+
     ad = study.adapter
     ad.check_compare(study)
     cont = run_continuum(study, folder, quiet=quiet)
     ens = run_ensemble(study, folder, quiet=quiet, scheduler=scheduler, workers=workers)
     field, state = cont["field"], ens["state"]
     min_counts = study["compare"]["min_counts"] if study["compare"] else 25.0
-    groups, lines, vals = ad.compare(study, field, state, min_counts)
+    groups, lines, vals = ad.compare(study, field, state, min_counts, error=cont.get("error_field"))
     lines.append("moments, continuum vs particles: " + ", ".join(
         f"<{label}> {cont[k]:.5g} vs {ens[k][0]:.5g} +- {ens[k][1]:.2g}" for k, label in ad.compare_moments))
+    initial = None
+    checks = []
+    if study["numerics"]["solver"] != "steady":  # both sides must start from the same density, end at one time
+        grid = field.grid
+        c0, _ = continuum_summary(study, cont["equation"], build_initial(study, grid))
+        initial = (c0, ens["series"][0])
+        checks += TR.time_checks(study, cont, ens)
+        lines += TR.time_lines(study, cont, ens)
+    checks = TR.compare_checks(study, vals, cont, ens, cont.get("discretisation_error", {}), initial) + checks
     folder.write_h5("compare.h5", groups or {"moments": ({}, {})})
-    folder.update_summary("compare", lines, vals)
+    folder.update_summary("compare", lines, vals, checks)
     if study["closure"]["name"] == "mean_field":
         vals["hydrodynamics"] = run_hydro_compare(study, folder, field.grid, quiet=quiet)
     return vals
@@ -477,3 +644,50 @@ def run_hydro_compare(study: Study, folder: ResultsFolder, grid, *, quiet: bool 
     folder.write_h5("hydro.h5", {"radial": (arrays, values)})
     folder.update_summary("hydrodynamics", res.summary_lines(), values)
     return values
+
+
+# ---------------------------------------------------------------------------------------------- export
+def export_folder(path, formats=None) -> list:
+    """Write the results of a folder in the ecosystem's formats (``smolu export``): the final particles of
+    ensemble.h5 as ``ensemble.gsd`` (:func:`particles.brownian.export.write_gsd`) and ``ensemble.xyz`` (one frame
+    per realization for N > 1 interacting particles, one frame of all M realizations for N = 1), and the frames of
+    fields.h5 as ``vtk/fields_<i>.vtu`` with ``vtk/fields.pvd`` (:func:`smolu.export.write_vtk_series`). ``formats``:
+    a subset of ``("gsd", "xyz", "vtk")`` (default: every one the folder's files allow). Returns the paths."""
+    from particles.brownian import estimators
+    from particles.brownian import export as X
+
+    from .storage import read_study
+
+    folder = pathlib.Path(path)
+    study = read_study(folder)
+    out = []
+    want = set(formats or ("gsd", "xyz", "vtk"))
+    ens = folder / "ensemble.h5"
+    if want & {"gsd", "xyz"}:
+        if not ens.exists():
+            if formats:
+                raise FileNotFoundError(f"{folder} holds no ensemble.h5 to export as {'/'.join(sorted(want - {'vtk'}))}")
+        else:
+            arrays, params = estimators.load(ens, "final")
+            pos, ori = arrays["positions"], arrays["orientations"]
+            if pos.shape[1] == 1:
+                pos, ori = pos.reshape(1, -1, 3), ori.reshape(1, -1, 3)
+            planar = bool(np.all(pos[..., 2] == pos[0, 0, 2])) and bool(np.all(ori[..., 2] == 0))
+            times = [params["time"]] * pos.shape[0]
+            if "gsd" in want:
+                out.append(X.write_gsd(folder / "ensemble.gsd", pos, ori, times=times, dimensions=2 if planar else 3))
+            if "xyz" in want:
+                out.append(X.write_xyz(folder / "ensemble.xyz", pos, ori, times=times))
+    if "vtk" in want:
+        fpath = folder / "fields.h5"
+        if not fpath.exists():
+            if formats:
+                raise FileNotFoundError(f"{folder} holds no fields.h5 to export as vtk")
+        else:
+            from ..export import write_vtk_series
+
+            times, fields, _ = read_fields(fpath)
+            out.append(write_vtk_series(folder / "vtk", build_equation(study), times, fields))
+    if not out:
+        raise FileNotFoundError(f"{folder} holds neither ensemble.h5 nor fields.h5")
+    return out

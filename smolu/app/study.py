@@ -177,6 +177,19 @@ _COMMON: dict = {
         "samples": _k("int", "samples averaged after relaxation", 10, ge=1),
         "seed": _k("int", "root seed of the hydrodynamic ensemble", 0, ge=0),
     },
+    "trust": {
+        "accuracy": _k("float", "largest accepted relative error of a continuum result: against an exact value where one "
+                                "holds, else the Richardson estimate from a grid coarser by 2 (smolu.trust)", 0.01,
+                       gt=0, lt=_INF),
+        "edge_mass": _k("float", "largest accepted fraction of the mass in the last cell layer at a box edge that is not "
+                                 "a physical wall", 1e-3, gt=0, le=1),
+        "cells_per_length": _k("float", "fewest cells across each physical length (persistence length, trap width, "
+                                        "sedimentation length, wall layer)", 2.0, gt=0, lt=_INF),
+        "standard_errors": _k("float", "largest accepted particle-vs-continuum (or particle-vs-exact) difference in "
+                                       "standard errors", 5.0, gt=0, lt=_INF),
+        "relaxation": _k("float", "largest accepted drift of the particles' moments over the second half of the run, "
+                                  "in standard errors", 3.0, gt=0, lt=_INF),
+    },
     "output": {
         "folder": _k("str", "results folder (relative to the working directory; default results/<name>)"),
         "frames": _k("int", "frames of a time evolution saved to the field file (plus the initial one)", 10,
@@ -310,9 +323,9 @@ class Study:
         return self.get(table) is not None
 
     def physics_json(self) -> str:
-        """Canonical JSON of what defines the computed numbers (study less ``output`` and ``quick``): a
-        results folder resumes only for the same value."""
-        d = {k: v for k, v in self.data.items() if k not in ("output", "quick")}
+        """Canonical JSON of what defines the computed numbers (the study less the analysis-only tables ``output``,
+        ``quick``, ``trust`` and ``compare``): a results folder resumes (or re-analyses) only for the same value."""
+        d = {k: v for k, v in self.data.items() if k not in ("output", "quick", "trust", "compare")}
         d["study"] = {"model": self.model}
         d["frames"] = self.data["output"]["frames"]  # cuts a time evolution into chunks
         return json.dumps(d, sort_keys=True)

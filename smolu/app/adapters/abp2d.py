@@ -108,6 +108,22 @@ class ABP2DAdapter(Adapter, model="abp2d"):
         trap = study["physics"]["trap"]
         return tuple(trap["centre"]) if trap and trap["centre"] else (0.0, 0.0)
 
+    # ------------------------------------------------------------------ trust
+    def wall_edges(self, study):
+        """Without a trap or soft walls the grid's no-flux edges are the study's hard walls (pressure, sedimentation);
+        under gravity (along -y) only the bottom one holds mass, the top is a box edge the tail must not reach."""
+        ph = study["physics"]
+        if ph["trap"] or ph["walls"]:
+            return set()
+        down = self.weight(study) > 0 or (ph["force"] is not None and ph["force"][1] < 0)
+        up = ph["force"] is not None and ph["force"][1] > 0 and not down
+        walls = {(0, "low"), (0, "high")}
+        if down:
+            return walls | {(1, "low")}
+        if up:
+            return walls | {(1, "high")}
+        return walls | {(1, "low"), (1, "high")}
+
     # ------------------------------------------------------------------ continuum results
     def exact_trap_moments(self, study):
         from particles import exact
@@ -246,8 +262,21 @@ class ABP2DAdapter(Adapter, model="abp2d"):
                           F.ConstantTorque([0.0, 0.0, ph["torque"]]) if ph["torque"] else None]), (0.0, 0.0, 1.0)
 
     def ensemble_start(self, study, rng, m, n):
+        """The trap centre (or the origin) for a steady study; for a time evolution, positions drawn from the
+        continuum's initial density (``[numerics.initial]``: a gaussian of ``width`` about the trap centre or the
+        grid centre, or uniform over the grid), so that both sides start alike."""
         _, centre = self.trap(study)
-        return [*(centre or (0.0, 0.0)), 0.0][:3], None
+        if study["numerics"]["solver"] == "steady":
+            return [*(centre or (0.0, 0.0)), 0.0][:3], None
+        ini = study["numerics"]["initial"]
+        (x0, x1), (y0, y1) = self.bounds(study)
+        pos = np.zeros((m, n, 3))
+        if ini["kind"] == "uniform":
+            pos[..., 0], pos[..., 1] = rng.uniform(x0, x1, (m, n)), rng.uniform(y0, y1, (m, n))
+        else:
+            c = centre if centre is not None else (0.5 * (x0 + x1), 0.5 * (y0 + y1))
+            pos[..., :2] = np.asarray(c, float) + ini["width"] * rng.normal(size=(m, n, 2))
+        return pos, None
 
     def ensemble_centre(self, study):
         t = study["physics"]["trap"]
@@ -257,17 +286,21 @@ class ABP2DAdapter(Adapter, model="abp2d"):
     def check_compare(self, study):
         pass
 
-    def compare(self, study, field, state, min_counts):
+    def compare(self, study, field, state, min_counts, error=None):
         from ...compare.density import compare_density
 
         groups, lines, vals = {}, [], {}
-        for name, marg, label in (("xy", (2,), "c(x, y)"), ("xtheta", (1,), "c(x, theta)")):
-            c = compare_density(field, state.positions, state.orientations, marginal=marg, min_counts=min_counts)
+        for name, marg, label in (("xy", (2,), "c(x, y)"), ("xtheta", (1,), "c(x, theta)"), ("x", (1, 2), "rho(x)"),
+                                  ("y", (0, 2), "rho(y)"), ("theta", (0, 1), "c(theta)")):
+            c = compare_density(field, state.positions, state.orientations, marginal=marg, min_counts=min_counts,
+                                continuum_error=error)
             groups[name] = (_cmp_arrays(c), {"marginal": list(marg), "chi2_per_dof": c.chi2_per_dof,
                                              "max_abs_z": c.max_abs_z, "cells": c.cells})
-            vals[name] = {"chi2_per_dof": c.chi2_per_dof, "max_abs_z": c.max_abs_z, "cells": c.cells}
-            lines.append(f"{label}: chi2/dof = {c.chi2_per_dof:.3f} over {c.cells} cells (1 +- "
-                         f"{math.sqrt(2 / max(c.cells, 1)):.3f} for agreement), max |z| = {c.max_abs_z:.2f}")
+            vals[name] = {"chi2_per_dof": c.chi2_per_dof, "max_abs_z": c.max_abs_z, "cells": c.cells, "dof": c.dof,
+                          "pooled_z": c.pooled_z}
+            pooled = f", pooled low-count cells z = {c.pooled_z:+.2f}" if math.isfinite(c.pooled_z) else ""
+            lines.append(f"{label}: chi2/dof = {c.chi2_per_dof:.3f} over {c.dof} terms (1 +- "
+                         f"{math.sqrt(2 / max(c.dof, 1)):.3f} for agreement), max |z| = {c.max_abs_z:.2f}{pooled}")
         return groups, lines, vals
 
     def plot_compare(self, study, folder, grid):

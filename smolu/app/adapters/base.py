@@ -51,7 +51,8 @@ class Adapter:
     solvers: ClassVar[tuple] = ("steady",)
     #: axis names of the particle density binned on the continuum's cells (estimators.density), None: none
     density_names: ClassVar[tuple | None] = None
-    #: (series key, label) of the two ensemble moments plotted against time
+    #: (series key, label) of the two ensemble moments plotted against time (and checked for relaxation,
+    #: :func:`smolu.trust.relaxed`)
     series_keys: ClassVar[tuple] = (("r2", "<r^2>"), ("r_dot_p", "<r.p>"))
     #: (summary key, label) of the moments compared between continuum and particles
     compare_moments: ClassVar[tuple] = (("r2", "r^2"), ("r_dot_p", "r.p"))
@@ -137,6 +138,53 @@ class Adapter:
         """The 2D map drawn per frame of a movie."""
         return field.data if field.data.ndim == 2 else field.data.sum(axis=2)
 
+    # ------------------------------------------------------------------ trust (smolu.trust)
+    #: summary keys of the continuum whose discretisation error a solve on a grid coarser by 2 estimates
+    #: (:func:`smolu.trust.richardson`; the keys present in the summary are used)
+    accuracy_keys: ClassVar[tuple] = ("r2", "mean_y", "mean_height", "decay_length", "pressure_y_low")
+
+    def wall_edges(self, study) -> set:
+        """``{(axis, "low" | "high")}``: the edges of the density grid (``order_fields()["density"]``) that are
+        physical walls, where mass may sit; every other non-periodic edge is an artificial box edge."""
+        return set()
+
+    def edge_keys(self, study) -> list:
+        """The study key that sets the range of each axis of the density grid (named in the advice)."""
+        return [f"numerics.grid.{k}" for k in self.grid_keys]
+
+    def trust_lengths(self, study) -> dict:
+        """``{name: length}``: the physical lengths the grid must resolve (:func:`smolu.trust.resolution`): the
+        persistence length ``max(v0/D_R, sqrt(D_T/D_R))`` of an active particle, the width ``sqrt(kT/k)`` of a trap
+        (the radial width of the active ring too), the sedimentation length ``kT/w``, the soft-wall layer
+        ``sqrt(kT/k_w)`` and, at a physical wall, the accumulation layer ``D_T/v0``."""
+        ph = study["physics"]
+        d_t, d_r, _ = self.diffusivities(study)
+        kT, v0 = ph["kT"], ph["v0"]
+        out = {}
+        if v0 > 0:
+            out["persistence_length"] = max(v0 / d_r, np.sqrt(d_t / d_r))
+        if ph.get("trap"):
+            out["trap_width"] = np.sqrt(kT / ph["trap"]["stiffness"])
+        if ph.get("gravity"):
+            out["sedimentation_length"] = kT / ph["gravity"]["weight"]
+        if ph.get("walls"):
+            out["soft_wall_layer"] = np.sqrt(kT / ph["walls"]["stiffness"])
+        if v0 > 0 and self.wall_edges(study):
+            out["wall_layer"] = d_t / v0
+        return out
+
+    def exact_checks(self, vals: dict) -> list:
+        """``[(name, relative error, what)]`` of the continuum summary ``vals`` against exact results that hold for
+        the study (:func:`smolu.trust.exact`): every ``rel_error_<k>`` and the pressure sum rule."""
+        out = [(k[len("rel_error_"):], v, f"<{k[len('rel_error_'):]}>") for k, v in vals.items()
+               if k.startswith("rel_error_") and np.isscalar(v)]
+        if "pressure_ratio" in vals:
+            out.append(("pressure_sum_rule", vals["pressure_ratio"] - 1.0, "the wall pressure"))
+        if vals.get("pressure_force_balance"):
+            ratio = (vals["pressure_y_low"] - vals["pressure_y_high"]) / vals["pressure_force_balance"]
+            out.append(("pressure_force_balance", ratio - 1.0, "the walls' pressure difference (force balance)"))
+        return out
+
     # ------------------------------------------------------------------ particles
     def particle_fields(self, study):
         """``(fields, plane)``: the body forces of the particle ensemble (:mod:`particles.fields`, None for none)
@@ -163,8 +211,10 @@ class Adapter:
         """Raise NotAvailableError if particles and continuum of this study cannot be compared per cell."""
         raise NotAvailableError(f"particle-vs-continuum comparison of model {study.model!r} is not available")
 
-    def compare(self, study, field, state, min_counts: float):
-        """``(groups, lines, vals)``: compare.h5 groups ``{name: (arrays, params)}``, summary lines and values."""
+    def compare(self, study, field, state, min_counts: float, error=None):
+        """``(groups, lines, vals)``: compare.h5 groups ``{name: (arrays, params)}``, summary lines and values;
+        ``error``: the continuum's Richardson error per cell (:func:`smolu.app.trust.error_field`, or None), combined
+        with the particles' standard errors (:func:`smolu.compare.density.compare_density`)."""
         raise NotAvailableError(f"particle-vs-continuum comparison of model {study.model!r} is not available")
 
     def plot_compare(self, study, folder, grid) -> list:

@@ -31,6 +31,10 @@ class Fixed3DAdapter(Adapter, model="fixed3d"):
         if ph.get("orientation") is not None and not any(ph["orientation"]):
             errors.append("physics.orientation must be a non-zero vector")
 
+    def wall_edges(self, study):
+        """Under gravity (along -z) the bottom of the grid is the wall the particles sediment onto."""
+        return {(2, "low")} if study["physics"]["gravity"] else set()
+
     def fields(self, study):
         from particles import fields as F
 

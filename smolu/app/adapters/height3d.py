@@ -96,6 +96,10 @@ class Height3DAdapter(Adapter, model="height3d"):
             return {}
         return {"slip": {k: v for k, v in (ph["slip"] or {}).items() if v}}
 
+    def wall_edges(self, study):
+        """The bottom of the z grid is the wall (or the ground the soft wall and gravity press against)."""
+        return {(0, "low")}
+
     def fields(self, study):
         """Gravity along -z and the bottom-heavy torque (the same fields as the particles, less their wall)."""
         from particles import fields as F
@@ -254,10 +258,11 @@ class Height3DAdapter(Adapter, model="height3d"):
     def check_compare(self, study):
         pass
 
-    def compare(self, study, field, state, min_counts):
+    def compare(self, study, field, state, min_counts, error=None):
         from ...compare.density import compare_density
 
-        c = compare_density(field, state.positions, state.orientations, names=("z", "cos"), min_counts=min_counts)
+        c = compare_density(field, state.positions, state.orientations, names=("z", "cos"), min_counts=min_counts,
+                            continuum_error=error)
         if self._plane(study["physics"]):
             return self._plane_compare(study, field, state, min_counts, c)
         d_t, d_r, _ = self.diffusivities(study)
@@ -270,9 +275,15 @@ class Height3DAdapter(Adapter, model="height3d"):
         groups = {"zu": (arrays, {"chi2_per_dof": c.chi2_per_dof, "chi2_per_dof_above_wall_layer": chi_above,
                                   "cells": c.cells})}
         vals = {"zu": {"chi2_per_dof": c.chi2_per_dof, "chi2_per_dof_above_wall_layer": chi_above,
-                       "cells_above": int(za.size)}}
+                       "cells_above": int(za.size), "cells": c.cells, "dof": c.dof, "pooled_z": c.pooled_z}}
         lines = [f"c(z, cos theta): chi2/dof = {c.chi2_per_dof:.3f} over {c.cells} cells; above the wall layer "
                  f"(z > {layer:.3g}, hard vs soft wall): {chi_above:.3f} over {za.size} cells"]
+        for name, marg, label in (("rho_z", (1,), "rho(z)"), ("cos", (0,), "c(cos theta)")):  # the 1D marginals
+            m = compare_density(field, state.positions, state.orientations, names=("z", "cos"), marginal=marg,
+                                min_counts=min_counts, continuum_error=error)
+            vals[name] = {"chi2_per_dof": m.chi2_per_dof, "cells": m.cells, "dof": m.dof, "max_abs_z": m.max_abs_z,
+                          "pooled_z": m.pooled_z}
+            lines.append(f"{label}: chi2/dof = {m.chi2_per_dof:.3f} over {m.cells} cells, max |z| = {m.max_abs_z:.2f}")
         return groups, lines, vals
 
     def _plane_compare(self, study, field, state, min_counts, c):
@@ -314,10 +325,10 @@ class Height3DAdapter(Adapter, model="height3d"):
         arrays = {"particles": c.particles, "standard_error": c.standard_error, "continuum": c.continuum, "z": c.z}
         marg = {"particles": rho.particles, "standard_error": rho.standard_error, "continuum": rho.continuum,
                 "z": rho.z}
-        vals = {"zu": {"chi2_per_dof": c.chi2_per_dof, "cells": c.cells, "max_abs_z": c.max_abs_z,
+        vals = {"zu": {"chi2_per_dof": c.chi2_per_dof, "cells": c.cells, "dof": c.dof, "max_abs_z": c.max_abs_z,
                        **pearson["zu"]},
-                "rho_z": {"chi2_per_dof": rho.chi2_per_dof, "cells": rho.cells, "max_abs_z": rho.max_abs_z,
-                          **pearson["rho_z"]},
+                "rho_z": {"chi2_per_dof": rho.chi2_per_dof, "cells": rho.cells, "dof": rho.dof,
+                          "max_abs_z": rho.max_abs_z, **pearson["rho_z"]},
                 "near_wall": {"height": near, "count": int(cnt), "u_cells": int(ok.sum()), "u_chi2_per_dof": chi_u,
                               **{f"{k}_particles": list(part[k]) for k in part},
                               **{f"{k}_continuum": float(layer[k]) for k in part},

@@ -72,7 +72,7 @@ class Polar2DAdapter(ABP2DAdapter, model="polar2d"):
     def movie_map(self, field):
         return field.data[0]  # rho(x, y)
 
-    def compare(self, study, field, state, min_counts):
+    def compare(self, study, field, state, min_counts, error=None):
         return {}, [], {}  # moments only: no orientation cells to bin the particles on
 
     def plot_compare(self, study, folder, grid):

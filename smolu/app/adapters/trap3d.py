@@ -27,6 +27,10 @@ class Trap3DAdapter(Adapter, model="trap3d"):
     def bounds(self, study):
         return [(0.0, study["numerics"]["grid"]["r_max"])]
 
+    def wall_edges(self, study):
+        """r = 0 is the trap centre, not a box edge."""
+        return {(0, "low")}
+
     def fields(self, study):
         from particles import fields as F
 
@@ -72,7 +76,7 @@ class Trap3DAdapter(Adapter, model="trap3d"):
     def check_compare(self, study):
         pass  # moments only: the (r, R_hat.p) cells are not binned per cell
 
-    def compare(self, study, field, state, min_counts):
+    def compare(self, study, field, state, min_counts, error=None):
         return {}, [], {}
 
     def particle_fields(self, study):

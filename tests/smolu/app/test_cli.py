@@ -171,8 +171,12 @@ def test_sigkill_mid_run_then_resume_gives_the_same_bits(tmp_path):
     total = time_grid(st, build_equation(st), build_grid(st))["total"]
     assert 0 < step < total
     assert not (cut / "fields.h5").exists()
-    assert main(["run", str(study), "--out", str(cut), "-q", "--resume"]) == 0
-    assert main(["run", str(study), "--out", str(tmp_path / "full"), "-q"]) == 0
+    # (the upwind 16 x 16 x 8 grid is chosen for speed and fails the trust checks: accepted here)
+    assert main(["run", str(study), "--out", str(cut), "-q", "--resume", "--keep-checkpoints",
+                 "--accept-untrusted"]) == 0
+    assert (cut / "continuum.ckpt.h5").exists()  # kept on request
+    assert main(["run", str(study), "--out", str(tmp_path / "full"), "-q", "--accept-untrusted"]) == 0
+    assert not (tmp_path / "full" / "continuum.ckpt.h5").exists()  # removed after the successful run
     a, b = R.read_fields(cut / "fields.h5"), R.read_fields(tmp_path / "full" / "fields.h5")
     np.testing.assert_array_equal(a[0], b[0])
     for fa, fb in zip(a[1], b[1]):
@@ -182,4 +186,36 @@ def test_sigkill_mid_run_then_resume_gives_the_same_bits(tmp_path):
     # a subprocess run of the entry point that is left alone exits 0 and prints the summary
     done = subprocess.run([sys.executable, "-m", "smolu.app.cli", "run", str(study), "--out", str(cut), "-q"], env=env,
                           capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0 and "euler evolution to t = 5" in done.stdout
+    assert done.returncode == 3 and "euler evolution to t = 5" in done.stdout  # untrusted: exit 3, results written
+    assert "smolu: untrusted: continuum: exact_r2" in done.stderr
+
+
+def test_export_writes_gsd_xyz_and_vtk_that_read_back(tmp_path, capsys):
+    """``smolu export FOLDER``: the ensemble's final particles as GSD and extended XYZ (one frame of all M
+    realizations of one particle, a 2D box), the fields as VTK with a ParaView collection; values equal."""
+    import gsd.hoomd
+    import meshio
+
+    from particles.brownian import estimators
+    from particles.brownian.export import read_xyz
+
+    study = tmp_path / "small.toml"
+    study.write_text(KILL.replace('solver = "euler"', 'solver = "steady"').replace("t_end = 5.0\n", "")
+                     + "[ensemble]\nrealizations = 50\nsteps = 10\ndt = 2e-3\n")
+    out = tmp_path / "out"
+    assert main(["compare", str(study), "--out", str(out), "-q", "--accept-untrusted"]) == 0
+    capsys.readouterr()
+    assert main(["export", str(out)]) == 0
+    printed = capsys.readouterr().out.split()
+    assert {pathlib.Path(p).name for p in printed} == {"ensemble.gsd", "ensemble.xyz", "fields.pvd"}
+    final = estimators.load(out / "ensemble.h5", "final")[0]
+    with gsd.hoomd.open(str(out / "ensemble.gsd"), mode="r") as f:
+        frame = f[0]
+        assert len(f) == 1 and frame.particles.N == 50 and frame.configuration.dimensions == 2
+        np.testing.assert_array_equal(frame.particles.position, final["positions"][:, 0].astype(np.float32))
+    pos, ori, _ = read_xyz(out / "ensemble.xyz")
+    np.testing.assert_array_equal(pos[0], final["positions"][:, 0])
+    rho = R.read_fields(out / "fields.h5")[1][0].data.sum(axis=2) * (2 * np.pi / 8)
+    np.testing.assert_allclose(meshio.read(out / "vtk" / "fields_0000.vtu").cell_data["density"][0], rho.ravel(),
+                               rtol=1e-12)
+    assert main(["export", str(tmp_path / "none")]) == 1

@@ -68,3 +68,15 @@ def test_movie_without_imageio_ffmpeg_says_how_to_get_it(tmp_path, monkeypatch):
     with pytest.raises(NotAvailableError, match=r'pip install "smolu\[movie\]"'):
         plots.write_movie(tmp_path / "movie.mp4", times, fields)
     assert not list(tmp_path.iterdir())
+
+
+def test_movie_scales_keep_a_decaying_density_visible():
+    """A density whose peak falls 100x: per-frame scales follow each peak; the global one would draw the last frame
+    at 1 % of the colour range; the log scale spans 4 decades below the overall peak."""
+    maps = [np.full((4, 4), 1.0), np.full((4, 4), 0.01)]
+    assert [s[1] for s in plots.movie_scales(maps, "frame")] == [1.0, 0.01]
+    assert [s[1] for s in plots.movie_scales(maps, "global")] == [1.0, 1.0]
+    lo, hi, log = plots.movie_scales(maps, "log")[1]
+    assert log and hi == 1.0 and lo == pytest.approx(1e-4)
+    with pytest.raises(ValueError, match="scale must be"):
+        plots.movie_scales(maps, "linear")

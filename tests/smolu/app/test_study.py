@@ -249,7 +249,11 @@ def test_the_new_models_are_built_from_their_studies_as_by_hand():
     (("shape = [20, 20, 20]", "shape = [20, 20]"), "numerics.grid.shape must have 3 entries for model 'dipoles3d'"),
 ])
 def test_the_dipoles_study_rules(change, message):
+    import re
+
     text = (pathlib.Path(__file__).parents[3] / "examples" / "studies" / "dipoles3d_confined.toml").read_text()
+    text = re.sub(r"shape = \[(\d+), \1, \1\]", "shape = [20, 20, 20]", text, count=1)  # whatever the shipped grid
+    assert change[0] in text
     with pytest.raises(S.StudyError) as err:
         S.parse_study(text.replace(*change))
     assert message in str(err.value)

@@ -26,8 +26,12 @@ def test_trap_density_agrees_within_statistics(ensemble):
     for marginal in ((2,), (1,)):  # (x, y) and (x, theta) densities
         cmp_ = compare_density(c, ensemble.positions, ensemble.orientations, marginal=marginal)
         assert cmp_.cells > 200
-        assert cmp_.chi2_per_dof < 1 + 5 * np.sqrt(2 / cmp_.cells)  # chi^2/dof = 1 +- sqrt(2/dof)
-        assert cmp_.max_abs_z < 5.5
+        per_cell = cmp_.z[np.isfinite(cmp_.z)]
+        assert np.mean(per_cell**2) < 1 + 5 * np.sqrt(2 / cmp_.cells)  # chi^2/dof = 1 +- sqrt(2/dof)
+        assert np.max(np.abs(per_cell)) < 5.5
+    # the pooled tail (cells expecting < 25 particles each, ~1200 together) holds 6 Poisson sigma more particles
+    # than this grid's continuum: its h^2 error makes the density too compact (<x^4> -3.8 % at h = 0.4)
+    assert compare_density(c, ensemble.positions, ensemble.orientations, marginal=(2,)).pooled_z > 3
     # the metric discriminates: a continuum with a 20 % different speed is rejected
     wrong = ABP2D(FLUID, kT=1.0, v0=1.2 * V0, fields=F.HarmonicTraps(K), scheme="central").steady_state(grid)
     assert compare_density(wrong, ensemble.positions, ensemble.orientations, marginal=(2,)).chi2_per_dof > 2
@@ -70,3 +74,45 @@ def test_sedimentation_particles_stay_in_the_continuum_steady_state():
     assert len(z_above) > 150
     assert np.mean(z_above**2) < 1 + 5 * np.sqrt(2 / len(z_above))
     assert cmp_.chi2_per_dof > np.mean(z_above**2)  # the wall layer is where they differ
+
+
+def test_low_count_cells_are_pooled_not_dropped():
+    """Particles drawn exactly from a continuum density: the pooled low-count bin agrees (|z| < 4); remove the
+    particles of the tail only (where no cell reaches min_counts): the per-cell terms cannot see it, the pooled bin
+    does (z far below -5)."""
+    grid = make_grid((-6, 6), (-6, 6), (24, 24, 4))
+    field = ABP2D(FLUID, kT=1.0, v0=0.0, fields=F.HarmonicTraps(1.0), scheme="central").steady_state(grid)
+    rng = np.random.default_rng(5)
+    m = 20_000
+    prob = field.data.ravel()
+    cells = rng.choice(prob.size, size=m, p=prob / prob.sum())
+    ix, iy, it = np.unravel_index(cells, grid.shape)
+    h = grid.discretization
+    x = -6 + (ix + rng.uniform(size=m)) * h[0]
+    y = -6 + (iy + rng.uniform(size=m)) * h[1]
+    th = (it + rng.uniform(size=m)) * h[2]
+    pos = np.stack([x, y, np.zeros(m)], 1)[:, None, :]
+    ori = np.stack([np.cos(th), np.sin(th), np.zeros(m)], 1)[:, None, :]
+    good = compare_density(field, pos, ori, marginal=(2,), min_counts=25.0)
+    assert good.pooled_expected > 100 and abs(good.pooled_z) < 4
+    moved = pos.copy()  # the tail particles moved off the grid: the same realizations, an empty tail
+    moved[np.hypot(x, y) > 2.6, 0, :2] = 100.0
+    cut = compare_density(field, moved, ori, marginal=(2,), min_counts=25.0)
+    assert cut.pooled_z < -5 and cut.cells == good.cells
+
+
+def test_cell_averages_of_point_values_are_exact_for_cubics():
+    """c = x^2 + x^3 at cell centres: the cell average is c(x_c) + h^2/12 (1 + 3 x_c), which the h^2/24 c'' correction
+    gives exactly in the interior (and periodic axes wrap)."""
+    import pde
+
+    from smolu.compare.density import cell_averages
+
+    grid = pde.CartesianGrid([(0.0, 2.0), (0.0, 1.0)], [10, 4], periodic=[False, True])
+    x = grid.axes_coords[0]
+    h = grid.discretization[0]
+    c = np.broadcast_to((x**2 + x**3)[:, None], grid.shape)
+    e = np.linspace(0, 2, 11)
+    exact = np.diff(e**3 / 3 + e**4 / 4) / h
+    np.testing.assert_allclose(cell_averages(c, grid)[1:-1, 0], exact[1:-1], rtol=1e-12)
+    np.testing.assert_allclose(cell_averages(c, grid)[:, 1], cell_averages(c, grid)[:, 0])  # periodic y: constant
