@@ -13,6 +13,25 @@ effective_speed    no pair flows; the local speed ``v(rho) = v0 (1 - rho/rho*)``
                    Speck, EPL 101, 20002 (2013)) for motility-induced phase separation
 =================  ===========================================================================
 
+A closure of your own is a frozen dataclass subclass of :class:`Closure` with a ``name`` and ``g(r, b)``,
+registered with :func:`register`; a study file loads it with ``closure.plugin = "my_closures.py:Soft"`` and uses it
+with ``closure.name = "soft"`` (models whose continuum has a pair term)::
+
+    import dataclasses
+    import numpy as np
+    from closures import registry
+
+    @registry.register
+    @dataclasses.dataclass(frozen=True)
+    class Soft(registry.Closure):
+        name = "soft"
+        hydrodynamic = True
+        width: float = 0.5
+        n_particles: int | None = None
+
+        def g(self, r, b):  # a smoothed excluded volume
+            return 0.5 * (1 + np.tanh((np.asarray(r) - 2 * b) / (self.width * b)))
+
 ``mean_field``, ``excluded_volume`` and ``tabulated`` take ``n_particles=N`` for a closed system of N
 particles: ``c2`` then integrates to ``(N - 1) c1`` and the pair term carries ``(N - 1)/N``.
 ``steric`` says what the pair forces are (:mod:`closures.pair`):
@@ -32,7 +51,7 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["Closure", "get", "names", "register", "Ideal", "MeanField", "ExcludedVolume", "Tabulated",
+__all__ = ["Closure", "get", "names", "register", "closure_class", "Ideal", "MeanField", "ExcludedVolume", "Tabulated",
            "EffectiveSpeed", "WCA"]
 
 _REGISTRY: dict[str, type] = {}
@@ -47,6 +66,13 @@ def register(cls):
 def names() -> list[str]:
     """Registered closure names."""
     return sorted(_REGISTRY)
+
+
+def closure_class(name: str) -> type:
+    """The class registered as ``name`` (ValueError listing the valid names)."""
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown closure {name!r}; valid: {names()}")
+    return _REGISTRY[name]
 
 
 def get(name: str, **params) -> "Closure":

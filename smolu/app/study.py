@@ -36,15 +36,17 @@ from . import adapters as _adapters
 from .schema import INF as _INF, REQUIRED as _REQUIRED, Key, NotAvailableError, StudyError, key as _k
 
 __all__ = ["StudyError", "NotAvailableError", "Study", "SCHEMA", "MODELS", "CLOSURES", "load_study", "parse_study",
+           "load_closure_plugin",
            "schema_text", "build_fluid", "build_grid", "build_equation", "build_initial", "build_particle_fields",
            "ensemble_setup", "time_grid", "Key"]
 
 #: the models a study may name: those with an adapter (:func:`smolu.app.adapters.names`)
 MODELS = _adapters.names()
-#: closures a ``[closure]`` table may name (``mean_field``: ``compare`` adds the hydrodynamic comparison of
-#: :mod:`smolu.compare.hydro` where the model's adapter has one; models with a closure use it in the continuum)
+#: closures every model's ``[closure]`` table may name (``mean_field``: ``compare`` adds the hydrodynamic comparison
+#: of :mod:`smolu.compare.hydro` where the model's adapter has one); a model whose continuum has a pair term
+#: (``continuum_closures`` of its adapter) takes any registered closure (:func:`closures.names`), a user's own
+#: through ``closure.plugin``
 CLOSURES = ("ideal", "mean_field")
-_FUTURE_CLOSURES: tuple = ()
 #: a key whose ``models``, ``length`` and ``default`` come from the adapters' ``keys`` declarations
 _PER_MODEL = ("<per model>",)
 
@@ -166,8 +168,12 @@ _COMMON: dict = {
     },
     "closure": {
         "name": _k("str", "pair closure of the BBGKY hierarchy (ideal: none; mean_field: compare also runs N "
-                          "particles per trap with RPY hydrodynamics against the mean-field continuum, and models "
-                          "with a pair term use it)", "ideal", choices=CLOSURES + _FUTURE_CLOSURES),
+                          "particles per trap with RPY hydrodynamics against the mean-field continuum; models whose "
+                          "continuum has a pair term take any registered closure: closures.names(), or a user's own "
+                          "registered by closure.plugin)", "ideal"),
+        "plugin": _k("str", "a user's closure, \"package.module:Class\" or \"path/to/file.py:Class\": a subclass of "
+                            "closures.registry.Closure with a class attribute name, registered on loading; then "
+                            "closure.name = that name"),
         "n_particles": _k("int", "particles per trap N of the hydrodynamic comparison (models with a pair term: "
                                  "the number of particles, the mass of the density)", 2, ge=2),
         "realizations": _k("int", "realizations of the hydrodynamic ensemble", 10000, ge=2),
@@ -498,6 +504,66 @@ def _geometry_rules(d: dict, ad, errors: list) -> None:
                       f"{', '.join(users) or 'none'}")
 
 
+def load_closure_plugin(spec: str):
+    """Import ``"module:Class"`` or ``"file.py:Class"`` and register the class (a subclass of
+    :class:`closures.registry.Closure`) under its ``name``; returns the class. ValueError naming the problem."""
+    import importlib
+    import importlib.util
+
+    from closures import registry
+
+    if not isinstance(spec, str) or ":" not in spec:
+        raise ValueError(f"closure.plugin must be \"module:Class\" or \"path/to/file.py:Class\", got {spec!r}")
+    where, cls_name = spec.rsplit(":", 1)
+    try:
+        if where.endswith(".py"):
+            path = pathlib.Path(where)
+            if not path.is_file():
+                raise ValueError(f"closure.plugin: file {where} does not exist")
+            mod_spec = importlib.util.spec_from_file_location(f"smolu_closure_plugin_{path.stem}", path)
+            module = importlib.util.module_from_spec(mod_spec)
+            mod_spec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(where)
+    except ValueError:
+        raise
+    except Exception as e:  # noqa: BLE001 - any import failure of a user's file is reported as such
+        raise ValueError(f"closure.plugin = {spec!r}: importing {where} failed: {type(e).__name__}: {e}") from None
+    cls = getattr(module, cls_name, None)
+    if not (isinstance(cls, type) and issubclass(cls, registry.Closure)):
+        raise ValueError(f"closure.plugin = {spec!r}: {cls_name} in {where} is not a subclass of "
+                         "closures.registry.Closure")
+    have = registry.closure_class(cls.name) if cls.name in registry.names() else None
+    if have is not None and (have.__module__, have.__qualname__) != (cls.__module__, cls.__qualname__):
+        raise ValueError(f"closure.plugin = {spec!r}: the name {cls.name!r} is taken by a registered closure; give "
+                         "the class another name")
+    return registry.register(cls)
+
+
+def _closure_rules(d: dict, ad, errors: list) -> None:
+    """``closure.plugin`` loads; ``closure.name`` is registered; a closure beyond ideal/mean_field only for a model
+    whose continuum has a pair term."""
+    from closures import registry
+
+    cl = d["closure"]
+    if cl.get("plugin") is not None:
+        try:
+            load_closure_plugin(cl["plugin"])
+        except ValueError as e:
+            errors.append(str(e))
+            return
+    name = cl["name"]
+    valid = registry.names()
+    if name not in valid:
+        errors.append(f"closure.name = {name!r} is not a registered closure: choose one of {', '.join(valid)}"
+                      f"{_suggest(name, valid)} (or load your own with closure.plugin)")
+    elif name not in CLOSURES and not getattr(ad, "continuum_closures", False):
+        users = [a.name for a in _adapters.adapters() if getattr(a, "continuum_closures", False)]
+        errors.append(f"closure.name = {name!r}: model {ad.name!r} takes only {' or '.join(map(repr, CLOSURES))} "
+                      f"(its continuum has no pair term from a study file); models that take any closure: "
+                      f"{', '.join(users) or 'none'}")
+
+
 def _model_rules(d: dict, errors: list) -> None:
     """Cross-key rules: which forces and grids each model understands (its adapter's declarations), the solver
     constraints, and the adapter's own rules (:meth:`smolu.app.adapters.Adapter.rules`)."""
@@ -505,6 +571,7 @@ def _model_rules(d: dict, errors: list) -> None:
     ad = _adapters.get(model)
     ph, nu, grid = d["physics"], d["numerics"], d["numerics"]["grid"]
     _geometry_rules(d, ad, errors)
+    _closure_rules(d, ad, errors)
     allowed = ad.tables
     for table in _PHYSICS_TABLES:
         if table in ("slip",):

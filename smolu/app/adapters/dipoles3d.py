@@ -12,6 +12,8 @@ anisotropy ``<z^2>/<x^2>`` (1 for an isotropic cloud; below 1 oblate, above prol
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .base import Adapter, field_sum
@@ -21,6 +23,8 @@ __all__ = ["Dipoles3DAdapter"]
 
 
 class Dipoles3DAdapter(Adapter, model="dipoles3d"):
+    #: the continuum's pair term takes any registered closure (closure.name, closure.plugin)
+    continuum_closures = True
     doc = "(x, y, z, fixed p, N confined dipoles with a pair closure)"
     tables = frozenset({"gravity", "confinement", "slip"})
     required_tables = {"confinement": "radius > 0, strength > 0"}
@@ -79,7 +83,12 @@ class Dipoles3DAdapter(Adapter, model="dipoles3d"):
         from closures import registry
 
         cl = study["closure"]
-        closure = None if cl["name"] == "ideal" else registry.get(cl["name"], n_particles=cl["n_particles"])
+        closure = None
+        if cl["name"] != "ideal":
+            cls = registry.closure_class(cl["name"])
+            takes_n = "n_particles" in {f.name for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) \
+                else False
+            closure = registry.get(cl["name"], **({"n_particles": cl["n_particles"]} if takes_n else {}))
         slip = {k: v for k, v in (study["physics"]["slip"] or {}).items() if v} or None
         return {"closure": closure, "slip": slip, "orientation": tuple(study["physics"]["orientation"])}
 

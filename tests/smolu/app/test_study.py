@@ -385,3 +385,46 @@ def test_models_with_bulk_mobilities_refuse_a_plane_boundary(path):
         return
     assert (f"physics.geometry = '{PLANE}' (position-dependent mobilities) is not available for model '{model}'"
             in str(err.value)) and "models that take it: height3d, dipoles3d" in str(err.value)
+
+
+PLUGIN = '''
+import dataclasses
+import numpy as np
+from closures import registry
+
+
+@dataclasses.dataclass(frozen=True)
+class Soft(registry.Closure):
+    name = "soft_test_closure"
+    width: float = 0.5
+    n_particles: int | None = None
+
+    def g(self, r, b):
+        return 0.5 * (1 + np.tanh((np.asarray(r, float) - 2 * b) / (self.width * b)))
+'''
+
+
+def test_a_users_closure_from_a_study_file(tmp_path):
+    """closure.plugin loads and registers a user's Closure subclass; the confined dipoles use it in their pair term
+    (a different density from the mean field's); bad plugins, unknown names and models without a continuum pair
+    term are refused naming the key."""
+    plugin = tmp_path / "my_closures.py"
+    plugin.write_text(PLUGIN)
+    text = (pathlib.Path(__file__).parents[3] / "examples" / "studies" / "dipoles3d_confined.toml").read_text()
+    text = text.replace('name = "mean_field"', f'name = "soft_test_closure"\nplugin = "{plugin}:Soft"')
+    st = S.parse_study(text, quick=True)
+    model = S.build_equation(st)
+    assert type(model.closure).__name__ == "Soft" and model.closure.n_particles == st["closure"]["n_particles"]
+    grid = S.build_grid(st)
+    soft = st.adapter.solve_steady(st, model, grid)
+    mf = S.parse_study(text.replace('name = "soft_test_closure"', 'name = "mean_field"'), quick=True)
+    mean_field = mf.adapter.solve_steady(mf, S.build_equation(mf), grid)
+    assert np.abs(soft.data - mean_field.data).max() > 1e-6 * soft.data.max()
+    with pytest.raises(S.StudyError, match="is not a subclass of closures.registry.Closure"):
+        S.parse_study(text.replace(":Soft", ":np"))
+    with pytest.raises(S.StudyError, match="does not exist"):
+        S.parse_study(text.replace(str(plugin), str(tmp_path / "missing.py")))
+    with pytest.raises(S.StudyError, match=r"closure.name = 'mean_fild' is not a registered closure.*mean_field"):
+        S.parse_study(text.replace('name = "soft_test_closure"', 'name = "mean_fild"'))
+    with pytest.raises(S.StudyError, match="model 'abp2d' takes only 'ideal' or 'mean_field'"):
+        S.parse_study(BASE + '[closure]\nname = "wca"\n')
