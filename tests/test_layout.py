@@ -108,6 +108,7 @@ def test_flow_example_writes_its_results(tmp_path):
     assert eq > pole
 
 
+@pytest.mark.slow
 def test_trap_lattice_example_shows_the_mirror_symmetric_rotation(tmp_path):
     script = ROOT / "examples" / "trap_lattice_3x3.py"
     out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--t-end", "40"], capture_output=True,
@@ -211,6 +212,7 @@ def test_mips_example_finds_coexistence_around_the_critical_density(tmp_path):
     assert lo < 0.7 < hi and modes[0.7]["separates"] and not modes[0.3]["separates"]
 
 
+@pytest.mark.slow
 def test_main_job_example_runs_and_agrees(tmp_path):
     script = ROOT / "examples" / "abp_trap_particles_vs_continuum.py"
     out = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), "--realizations", "20000"],
@@ -224,6 +226,7 @@ def test_main_job_example_runs_and_agrees(tmp_path):
     assert chi2 < 1 + 5 * (2 / cells) ** 0.5
 
 
+@pytest.mark.slow
 def test_readme_python_examples_run():
     """Every ```python block of the README runs (in order, sharing a namespace)."""
     text = (ROOT / "README.md").read_text()

@@ -78,6 +78,7 @@ def test_periodic_brownian_term_vanishes_identically():
     assert np.abs(u).max() < 1e-13 * scale
 
 
+@pytest.mark.slow
 def test_excluded_volume_contact_term():
     """g = Theta(r - 2b): the pair velocity of a force-free density is the contact integral
     U(R) = kT (2b)^2 [mu_T - n.mu^TT(2b n).n] Oint n rho(R - 2b n) dOmega (steric push through the self mobility,

@@ -102,6 +102,7 @@ def test_small_box_falls_back_to_the_dense_sum():
     assert np.allclose(V.ravel(), (g.mobility_matrix(pos) @ np.r_[f.ravel(), np.zeros(6)])[:6], rtol=1e-14, atol=0)
 
 
+@pytest.mark.slow
 def test_brownian_sample_has_the_mobility_as_covariance():
     """Wave space by random fluctuating stresses + real space by Lanczos: the sample covariance of 600 samples equals
     the dense mobility within 5 standard errors per entry (sqrt((M_aa M_bb + M_ab^2)/S)); the wave part alone (the

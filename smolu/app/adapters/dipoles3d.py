@@ -66,6 +66,21 @@ class Dipoles3DAdapter(Adapter, model="dipoles3d"):
                           f"(physics.geometry = {ph['geometry']!r}) the grid must start at z >= physics.radius = "
                           f"{ph['radius']!r}")
 
+    #: the summary values whose discretisation error is estimated (smolu.trust.richardson)
+    accuracy_keys = ("anisotropy", "x2", "z2")
+
+    def wall_edges(self, study):
+        """Above a plane boundary the bottom of the z grid is sphere-wall contact (z = b), not a box edge."""
+        return {(2, "low")} if study["physics"]["geometry"] != "unbounded" else set()
+
+    def trust_lengths(self, study):
+        """The base lengths and the width ``sqrt(kT/k_c)`` of the confinement's soft edge."""
+        out = super().trust_lengths(study)
+        conf = study["physics"]["confinement"]
+        if conf is not None:
+            out["confinement_width"] = float(np.sqrt(study["physics"]["kT"] / conf["strength"]))
+        return out
+
     def confinement(self, study):
         from particles.fields import SphericalConfinement
 

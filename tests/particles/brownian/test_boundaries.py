@@ -235,6 +235,7 @@ def _mu_perp_wall(h):
     return MU0 * (1 - 9 / 8 * s + s**3 / 2 - s**5 / 8)
 
 
+@pytest.mark.slow
 def test_ideal_sedimentation_above_a_wall_relaxes_to_boltzmann_only_with_the_drift(monkeypatch):
     """The same check above the no-slip wall, whose mu_perp varies more (0.25 mu0 at contact): with the drift the
     mean height is the Boltzmann one; without it, that of exp(-U/kT)/mu_perp(z). M = 2000 realizations, 3 time units;

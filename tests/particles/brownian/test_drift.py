@@ -1,6 +1,7 @@
 """In-plane divergence of the RPY mobility (monolayer drift) against finite differences of mobility_matrix."""
 
 import numpy as np
+import pytest
 
 import particles
 from particles.brownian.drift import monolayer_rpy_divergence
@@ -34,6 +35,7 @@ def test_monolayer_divergence_equals_finite_differences():
     assert np.abs(full).max() < 1e-6 * np.abs(want).max()
 
 
+@pytest.mark.slow
 def test_rfd_drift_in_a_plane_estimates_the_in_plane_divergence():
     """The Python hydro path with drift="rfd" in a plane: the mean one-step displacement of force-free spheres is
     kT dt div_2D(M) (random finite differences drawn in the plane; drawn in 3D they would estimate div_3D = 0)."""

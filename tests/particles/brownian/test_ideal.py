@@ -64,6 +64,7 @@ def test_abp_in_harmonic_trap_stationary_moments(plane):
     assert abs(r2 - want_r2) < 5 * se_r2 + bias * want_r2
 
 
+@pytest.mark.slow
 def test_passive_boltzmann_in_trap_and_under_gravity():
     k = 3.0
     init, step = make_ideal_integrator(FLUID, kT=KT, dt=5e-3, fields=F.HarmonicTraps(k, centres=[[1.0, -2.0, 0.5]]))
@@ -138,6 +139,7 @@ def test_bad_input_and_failures():
     assert np.all(np.isfinite(st.positions))  # the state computed so far stays readable
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plane", [(0.0, 0.0, 1.0), None])
 def test_trap_fourth_moment(plane):
     """<x^4> of a trapped ABP against the closed moment hierarchy (particles.exact)."""

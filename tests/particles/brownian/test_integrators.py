@@ -183,6 +183,7 @@ def test_generic_path_equals_the_compiled_path(plane):
     assert a.step == b.step == 300
 
 
+@pytest.mark.slow
 def test_trap_moving_at_constant_velocity_lags_by_u_over_mu_k():
     """A passive sphere in a trap moving at velocity u: the steady lag is <x - u t> = -u/(mu_T k) (exact also
     for Euler-Maruyama: d_{n+1} = (1 - mu_T k dt) d_n - u dt). kT = 0: to round-off after the transient;

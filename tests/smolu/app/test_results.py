@@ -138,6 +138,7 @@ def _dragged(shape, scheme):
     return study(text)
 
 
+@pytest.mark.slow
 def test_dragged_trap_continuum_follows_the_exact_mean(tmp_path):
     """A trap dragged at u: the trap force is linear and exerts no torque, so for any v0 the mean obeys
     d<x>/dt = -kappa (<x> - u t) (kappa = mu_T k) and <x>(t) = u t - (u/kappa)(1 - exp(-kappa t)) from <x>(0) = 0.
@@ -176,8 +177,9 @@ def test_switched_trap_evolution_resumes_to_the_same_bits(tmp_path, monkeypatch)
 @pytest.mark.slow  # (moved to the slow checks to keep the default run under 15 min)
 def test_switched_trap_study_particles_agree_with_the_continuum(tmp_path):
     """The shipped on/off-trap study (Rex-Loewen protocol): the continuum, stepped with the trap of each step's time,
-    against 2e4 particles through the same time-dependent field, cell by cell at t_end (about 15 s; measured
-    chi2/dof 1.00 over 360 (x, y) cells and 1.00 over 452 (x, theta) cells; a static trap gives <r^2> = 4.6)."""
+    against 2e4 particles through the same time-dependent field, cell by cell at t_end (about 25 s; measured with
+    the particles drawn from the continuum's initial gaussian: chi2/dof 1.26 over 361 (x, y) terms and 1.08 over 457
+    (x, theta) terms, every trust check passes; a static trap gives <r^2> = 4.6)."""
     import json
 
     from smolu.app.cli import main

@@ -99,7 +99,7 @@ def test_gravity_is_a_force_along_minus_y_in_abp2d():
     ("[ensemble]\nsteps = 10\ndt = 0.001\n", {}, "missing key ensemble.realizations"),
     ("[physics.bottom_heavy]\nT0 = 1.0\n", {}, "[physics.bottom_heavy] is not part of model 'abp2d'"),
     ("[physics.slip]\nV2s = 1.0\n", {}, "[physics.slip] modes act only through hydrodynamic interactions"),
-    ("[closure]\nname = \"hydro\"\n", {}, "closure.name = 'hydro' is not allowed: choose one of ideal, mean_field"),
+    ("[closure]\nname = \"hydro\"\n", {}, "closure.name = 'hydro' is not a registered closure: choose one of effective_speed, excluded_volume, ideal, mean_field"),
     ("[output]\nframes = 0\n", {}, "output.frames = 0 is out of range: allowed 1 <= frames"),
     ("[bogus]\nx = 1\n", {}, "unknown key bogus; valid keys in the top level: study, physics"),
     ("[physics.walls]\nstiffness = 1.0\nlow = 3.0\nhigh = 1.0\n", {}, "physics.walls.low = 3.0 must be < "

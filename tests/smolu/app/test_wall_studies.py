@@ -118,6 +118,7 @@ SWIMMERS_SMALL = {"ensemble.realizations": 1300, "ensemble.steps": 600, "ensembl
                   "ensemble.sample_every": 100, "numerics.grid.shape": [140, 6]}
 
 
+@pytest.mark.slow
 def test_pushers_lie_flatter_and_accumulate_more_than_pullers(tmp_path, monkeypatch):
     """Pushers (V2s = +5) and pullers (V2s = -5) on the wall, particles against the continuum (each within the
     error budget); near the wall the pushers lie flatter (<u^2> smaller) in both, significantly in the particles
