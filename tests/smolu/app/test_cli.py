@@ -219,3 +219,13 @@ def test_export_writes_gsd_xyz_and_vtk_that_read_back(tmp_path, capsys):
     np.testing.assert_allclose(meshio.read(out / "vtk" / "fields_0000.vtu").cell_data["density"][0], rho.ravel(),
                                rtol=1e-12)
     assert main(["export", str(tmp_path / "none")]) == 1
+
+
+def test_workers_warns_when_the_work_is_too_small(tmp_path, capsys, monkeypatch):
+    """--workers on an ideal ensemble of 4000 x 1000 particle-steps (well below SMALL_WORK) says it will not pay;
+    the warning is on stderr before anything runs (the distributed module is absent here: exit 2)."""
+    monkeypatch.setitem(sys.modules, "particles.brownian.distributed", None)
+    code = main(["ensemble", str(ROOT / "examples" / "studies" / "flagship_abp_trap.toml"), "--quick",
+                 "--workers", "2", "--out", str(tmp_path), "-q"])
+    err = capsys.readouterr().err
+    assert code == 2 and "too little work to pay for starting 2 Dask workers" in err
