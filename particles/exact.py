@@ -29,6 +29,7 @@ from . import _validate as _v
 __all__ = [
     "msd_free",
     "trap_moments",
+    "trap_moments_time",
     "angular_ground_eigenvalue",
     "SedimentationTail",
     "sedimentation_decay",
@@ -179,6 +180,51 @@ def trap_moments(d, D_t, D_r, v0, kappa) -> dict:
         "x4": 3 * r4 / (d * (d + 2)),
         "excess_kurtosis_x": excess,
     }
+
+
+def trap_moments_time(t, d, D_t, D_r, v0, kappa, *, r2_0: float, r_dot_p_0: float = 0.0) -> dict:
+    """``<r.p>(t)`` and ``<r^2>(t)`` of ABPs in the harmonic trap ``F = -kappa r`` from the initial moments
+    ``<r^2>(0) = r2_0`` and ``<r.p>(0) = r_dot_p_0`` (0 for orientations independent of the positions).
+
+    The first two equations of the hierarchy of :func:`trap_moments` are closed and linear; with
+    ``gamma = kappa + (d-1) D_r``, ``s_inf = v0/gamma`` and ``R_inf = (d D_t + v0 s_inf)/kappa``:
+
+        <r.p>(t) = s_inf + (s_0 - s_inf) e^{-gamma t}
+        <r^2>(t) = R_inf + B e^{-gamma t} + (R_0 - R_inf - B) e^{-2 kappa t},  B = 2 v0 (s_0 - s_inf)/(2 kappa - gamma)
+
+    (for ``gamma = 2 kappa`` the middle term is ``2 v0 (s_0 - s_inf) t e^{-2 kappa t}``, the limit of the above).
+
+    Args:
+        t: time(s) [T], ``>= 0``; the other parameters as in :func:`trap_moments`.
+
+    Returns:
+        dict with ``'r_dot_p'`` and ``'r2'``: floats for scalar ``t``, else arrays of its shape.
+    """
+    d = _dimension(d)
+    D_t, D_r, v0 = (_v.nonnegative_scalar(x, n) for x, n in ((D_t, "D_t"), (D_r, "D_r"), (v0, "v0")))
+    kappa = _positive(kappa, "kappa")
+    r2_0 = _v.nonnegative_scalar(r2_0, "r2_0")
+    try:
+        ta = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"t must be a non-negative number or array, got {t!r}") from None
+    if not np.all(np.isfinite(ta)) or np.any(ta < 0):
+        raise ValueError("t must be finite and non-negative")
+    if not math.isfinite(r_dot_p_0):
+        raise ValueError(f"r_dot_p_0 must be finite, got {r_dot_p_0!r}")
+    gamma = kappa + (d - 1) * D_r
+    s_inf = v0 / gamma
+    r_inf = (d * D_t + v0 * s_inf) / kappa
+    ds = r_dot_p_0 - s_inf
+    s = s_inf + ds * np.exp(-gamma * ta)
+    if abs(2 * kappa - gamma) > 1e-9 * gamma:
+        b = 2 * v0 * ds / (2 * kappa - gamma)
+        r2 = r_inf + b * np.exp(-gamma * ta) + (r2_0 - r_inf - b) * np.exp(-2 * kappa * ta)
+    else:
+        r2 = r_inf + (r2_0 - r_inf + 2 * v0 * ds * ta) * np.exp(-2 * kappa * ta)
+    if ta.ndim == 0:
+        return {"r_dot_p": float(s), "r2": float(r2)}
+    return {"r_dot_p": s, "r2": r2}
 
 
 # --------------------------------------------------------------------------------------------------

@@ -358,6 +358,8 @@ def run_continuum(study: Study, folder: ResultsFolder, *, quiet: bool = False) -
         {k: values[k] for k in study.adapter.accuracy_keys + tuple(k for k, _ in study.adapter.compare_moments)
          if k in values}, coarse, order)
     checks = TR.continuum_checks(study, eq, fields[-1], values, coarse, messages)
+    if "series" in values:
+        checks += TR.series_checks(study, values["series"])
     if coarse is not None:
         lines.append("discretisation error (Richardson, grid coarser by 2): " + (", ".join(
             f"{k} {v:.2g}" for k, v in values["discretisation_error"].items()) or "none of the summary values")
@@ -548,6 +550,8 @@ def _ensemble_results(study, folder, state, series, kind, elapsed, *, resumed=Fa
                      f"{elapsed:.1f} s{' (resumed)' if resumed else ''}")
         values["seconds"] = elapsed
     checks = TR.ensemble_checks(study, values, series, kind)
+    if study["numerics"]["solver"] != "steady":
+        checks += TR.ensemble_series_checks(study, series, kind)
     folder.update_summary("ensemble", lines, values, checks)
     return {**values, "state": state, "series": series, "trust": checks}
 

@@ -17,6 +17,7 @@ from .. import trust as T
 from .study import Study, build_equation, build_grid, build_initial, parse_study, time_grid
 
 __all__ = ["limits", "continuum_checks", "ensemble_checks", "compare_checks", "time_checks", "time_lines",
+           "series_checks", "ensemble_series_checks",
            "coarse_study", "coarse_summary", "record_warnings", "discretisation_errors"]
 
 log = logging.getLogger("smolu")
@@ -301,3 +302,49 @@ def time_lines(study: Study, cont: dict, ens: dict) -> list:
             lines.append(f"<{label}>(t), continuum vs particles: " + ", ".join(
                 f"t = {t:.3g}: {c:.4g} vs {r[0]:.4g} +- {r[1]:.2g}" for t, c, r in pairs))
     return lines
+
+
+def series_checks(study: Study, series: dict) -> list:
+    """A time evolution against the exact time-dependent moments (the adapter's ``exact_moment_series`` from the
+    continuum's own initial moments): ``exact_series_<k>``, the largest relative error over the saved frames."""
+    lim = limits(study)
+    times = series.get("time", [])
+    if len(times) < 2:
+        return []
+    want = study.adapter.exact_moment_series(study, times, {k: v[0] for k, v in series.items() if k != "time"})
+    out = []
+    for k, w in (want or {}).items():
+        if k not in series:
+            continue
+        got, w = np.asarray(series[k], float)[1:], np.asarray(w, float)[1:]  # t = 0 is the initial condition
+        scale = max(float(np.abs(w).max()), 1e-300)
+        rel = np.abs(got - w) / np.maximum(np.abs(w), 1e-3 * scale)
+        i = int(np.argmax(rel))
+        out.append(T.check(f"exact_series_{k}", float(rel[i]), lim["accuracy"],
+                           f"<{k}>(t) of the evolution is {rel[i]:.2%} off the exact closed hierarchy at t = "
+                           f"{times[i + 1]:.4g} ({got[i]:.5g} vs {w[i]:.5g}): refine numerics.grid.shape or lower numerics.dt"))
+    return out
+
+
+def ensemble_series_checks(study: Study, ens_series: list, kind: str) -> list:
+    """The ideal particles against the exact time-dependent moments from their own initial moments:
+    ``ensemble_exact_series_<k>``, the largest |difference| over the sample times in standard errors."""
+    if kind != "ideal" or len(ens_series) < 2:
+        return []
+    lim = limits(study)
+    times = [r["time"] for r in ens_series]
+    first = {k: v[0] for k, v in ens_series[0].items() if isinstance(v, list)}
+    want = study.adapter.exact_moment_series(study, times, first)
+    out = []
+    for k, w in (want or {}).items():
+        rows = [(t, r[k]) for t, r in zip(times, ens_series) if k in r]
+        zs = [abs(m - wi) / se if se > 0 else (0.0 if m == wi else math.inf)
+              for (t, (m, se)), wi in zip(rows[1:], np.asarray(w)[1:])]
+        if not zs:
+            continue
+        i = int(np.argmax(zs))
+        t, (m, se) = rows[1:][i]
+        out.append(T.check(f"ensemble_exact_series_{k}", zs[i], lim["standard_errors"],
+                           f"the particles' <{k}>(t) is {zs[i]:.1f} standard errors off the exact value at t = {t:.4g} "
+                           f"({m:.5g} +- {se:.2g} vs {np.asarray(w)[1:][i]:.5g}): lower ensemble.dt"))
+    return out

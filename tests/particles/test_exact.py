@@ -13,6 +13,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.special import eval_legendre, roots_legendre
 
+from particles import exact
+
 from particles.exact import (
     aligned_orientation,
     SedimentationTail,
@@ -468,3 +470,30 @@ def test_aligned_orientation_is_the_boltzmann_average_of_exp_x_pz(x):
     assert aligned_orientation(-x) == pytest.approx((-polar, q), rel=1e-15)
     with pytest.raises(ValueError, match="x = T0/kT"):
         aligned_orientation(np.inf)
+
+
+@pytest.mark.parametrize("d, D_r", [(2, 1.0), (3, 0.7), (2, 1.5)])  # (2, 1.5): gamma = 2 kappa, the degenerate case
+def test_trap_moments_time_solves_the_closed_hierarchy(d, D_r):
+    """<r.p>(t), <r^2>(t) from the closed-form solution against a numerical integration of the first two hierarchy
+    equations (scipy solve_ivp, rtol 1e-11), the initial values at t = 0 and the stationary moments at t -> inf."""
+    from scipy.integrate import solve_ivp
+
+    D_t, v0, kappa = 0.8, 2.0, 1.5 if (d, D_r) == (2, 1.5) else 0.9
+    r2_0, s_0 = 0.3, 0.4
+    gamma = kappa + (d - 1) * D_r
+
+    def rhs(t, y):
+        s, r = y
+        return [v0 - gamma * s, 2 * d * D_t + 2 * v0 * s - 2 * kappa * r]
+
+    t = np.linspace(0, 6, 25)
+    num = solve_ivp(rhs, (0, 6), [s_0, r2_0], t_eval=t, rtol=1e-11, atol=1e-13)
+    got = exact.trap_moments_time(t, d, D_t, D_r, v0, kappa, r2_0=r2_0, r_dot_p_0=s_0)
+    np.testing.assert_allclose(got["r_dot_p"], num.y[0], rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(got["r2"], num.y[1], rtol=1e-8, atol=1e-10)
+    assert exact.trap_moments_time(0.0, d, D_t, D_r, v0, kappa, r2_0=r2_0, r_dot_p_0=s_0)["r2"] == pytest.approx(r2_0)
+    late = exact.trap_moments_time(200.0, d, D_t, D_r, v0, kappa, r2_0=r2_0)
+    ss = exact.trap_moments(d, D_t, D_r, v0, kappa)
+    assert late["r2"] == pytest.approx(ss["r2"], rel=1e-12) and late["r_dot_p"] == pytest.approx(ss["r_dot_p"])
+    with pytest.raises(ValueError, match="t must be finite and non-negative"):
+        exact.trap_moments_time(-1.0, d, D_t, D_r, v0, kappa, r2_0=r2_0)

@@ -135,6 +135,20 @@ class ABP2DAdapter(Adapter, model="abp2d"):
         d_t, d_r, mu_t = self.diffusivities(study)
         return exact.trap_moments(2, d_t, d_r, ph["v0"], mu_t * ph["trap"]["stiffness"])
 
+    def exact_moment_series(self, study, times, initial):
+        """``<r^2>(t)``, ``<r.p>(t)`` of the closed hierarchy (:func:`particles.exact.trap_moments_time`) from the
+        initial ``r2`` and ``r_dot_p``, in a static trap without other forces (where the stationary moments are
+        exact too)."""
+        from particles import exact
+
+        if self.exact_trap_moments(study) is None or "r2" not in initial:
+            return None
+        ph = study["physics"]
+        d_t, d_r, mu_t = self.diffusivities(study)
+        return exact.trap_moments_time(np.asarray(times, float), 2, d_t, d_r, ph["v0"], mu_t * ph["trap"]["stiffness"],
+                                       r2_0=max(float(initial["r2"]), 0.0),
+                                       r_dot_p_0=float(initial.get("r_dot_p", 0.0)))
+
     def summary(self, study, eq, field, vals, lines):
         from particles import exact
 

@@ -173,6 +173,11 @@ class Adapter:
             out["wall_layer"] = d_t / v0
         return out
 
+    def exact_moment_series(self, study, times, initial: dict) -> dict | None:
+        """``{key: array over times}``: the exact time-dependent moments of the study from the ``initial`` moments
+        (e.g. :func:`particles.exact.trap_moments_time`), or None where there are none."""
+        return None
+
     def exact_checks(self, vals: dict) -> list:
         """``[(name, relative error, what)]`` of the continuum summary ``vals`` against exact results that hold for
         the study (:func:`smolu.trust.exact`): every ``rel_error_<k>`` and the pressure sum rule."""

@@ -231,3 +231,18 @@ def test_the_error_field_is_the_error_against_the_exact_point_values():
     true = fine.data - exact
     assert np.abs(true).max() / exact.max() > 5e-3  # an error worth estimating
     assert np.linalg.norm(est - true) / np.linalg.norm(true) < 0.1
+
+
+def test_an_evolution_is_checked_against_the_exact_moments_at_every_frame(tmp_path, capsys):
+    """The trap's <r^2>(t), <r.p>(t) of the closed hierarchy (particles.exact.trap_moments_time, from the continuum's
+    own initial moments) at every saved frame: upwind on 16 x 16 x 8 misses them by more than 10 %; central on
+    48 x 48 x 16 meets them to 1 %."""
+    evolve = EVOLVE.split("[ensemble]")[0] + "[output]\nframes = 4\nfigures = false\n"
+    evolve = evolve.replace("t_end = 0.05", "t_end = 1.0").replace('solver = "euler"', 'solver = "euler"\nscheme = "{s}"')
+    code, out, s = _run(tmp_path, evolve.format(s="upwind").replace("[32, 32, 8]", "[16, 16, 8]"))
+    failed = _failed(s)
+    assert code == 3 and failed["exact_series_r2"]["value"] > 0.1
+    assert len(s["continuum"]["values"]["series"]["r2"]) == 5
+    code, out, s = _run(tmp_path, evolve.format(s="central").replace("[32, 32, 8]", "[48, 48, 16]"))
+    checks = {c["name"]: c for c in s["trust"]["checks"]}
+    assert checks["exact_series_r2"]["ok"] and checks["exact_series_r_dot_p"]["ok"]
