@@ -51,6 +51,9 @@ class ResultsFolder:
     def __init__(self, path, study: Study, *, fresh: bool = False):
         self.path = pathlib.Path(path)
         self.study = study
+        if self.path.exists() and not self.path.is_dir():
+            raise StudyError(f"the results folder {self.path} is a file, not a folder: give --out (or output.folder) "
+                             "a folder")
         self.path.mkdir(parents=True, exist_ok=True)
         old = self.path / "study.json"
         if old.exists():

@@ -6,7 +6,7 @@ force (2,), a constant torque, ``omega``); grid ``x``, ``y``, ``periodic`` (2,),
 ``steady`` and ``euler``; the central scheme only. Summary: ``<r^2>`` and ``<r.p>`` in a trap against the exact
 closed hierarchy (exact for this model too: neither involves the nematic tensor its closure sets to zero; ``<x^4>``
 does, and is reported without a reference). Particles: the ensembles of model ``abp2d`` (the same particles);
-compared by moments only (the model has no orientation cells).
+compared per cell on rho(x, y) and its marginals, and by moments (the model has no orientation cells).
 """
 
 from __future__ import annotations
@@ -73,7 +73,28 @@ class Polar2DAdapter(ABP2DAdapter, model="polar2d"):
         return field.data[0]  # rho(x, y)
 
     def compare(self, study, field, state, min_counts, error=None):
-        return {}, [], {}  # moments only: no orientation cells to bin the particles on
+        """The particles' rho(x, y), rho(x) and rho(y) against the model's density (its first component), with the
+        continuum's per-cell Richardson error of that component (no orientation cells: the model has none)."""
+        import math
+
+        import pde
+
+        from ...compare.density import compare_density
+        from .abp2d import _cmp_arrays
+
+        rho = pde.ScalarField(field.grid, field.data[0])
+        err = None if error is None else error[0]
+        groups, lines, vals = {}, [], {}
+        for name, marg, label in (("xy", (), "rho(x, y)"), ("x", (1,), "rho(x)"), ("y", (0,), "rho(y)")):
+            c = compare_density(rho, state.positions, state.orientations, names=("x", "y"), marginal=marg,
+                                min_counts=min_counts, continuum_error=err)
+            groups[name] = (_cmp_arrays(c), {"marginal": list(marg), "chi2_per_dof": c.chi2_per_dof,
+                                             "max_abs_z": c.max_abs_z, "cells": c.cells})
+            vals[name] = {"chi2_per_dof": c.chi2_per_dof, "max_abs_z": c.max_abs_z, "cells": c.cells, "dof": c.dof,
+                          "pooled_z": c.pooled_z}
+            lines.append(f"{label}: chi2/dof = {c.chi2_per_dof:.3f} over {c.dof} terms (1 +- "
+                         f"{math.sqrt(2 / max(c.dof, 1)):.3f} for agreement), max |z| = {c.max_abs_z:.2f}")
+        return groups, lines, vals
 
     def plot_compare(self, study, folder, grid):
         return []

@@ -229,3 +229,12 @@ def test_workers_warns_when_the_work_is_too_small(tmp_path, capsys, monkeypatch)
                  "--workers", "2", "--out", str(tmp_path), "-q"])
     err = capsys.readouterr().err
     assert code == 2 and "too little work to pay for starting 2 Dask workers" in err
+
+
+def test_a_results_folder_that_is_a_file_is_refused_by_name(tmp_path, capsys):
+    (tmp_path / "out").write_text("not a folder")
+    study = tmp_path / "s.toml"
+    study.write_text(KILL)
+    assert main(["run", str(study), "--out", str(tmp_path / "out"), "-q"]) == 1
+    assert "is a file, not a folder" in capsys.readouterr().err
+    assert (tmp_path / "out").read_text() == "not a folder"  # nothing lost

@@ -246,3 +246,17 @@ def test_an_evolution_is_checked_against_the_exact_moments_at_every_frame(tmp_pa
     code, out, s = _run(tmp_path, evolve.format(s="central").replace("[32, 32, 8]", "[48, 48, 16]"))
     checks = {c["name"]: c for c in s["trust"]["checks"]}
     assert checks["exact_series_r2"]["ok"] and checks["exact_series_r_dot_p"]["ok"]
+
+
+def test_the_moment_model_is_compared_cell_by_cell(tmp_path, capsys):
+    """polar2d has no orientation cells, but its density rho(x, y) and the marginals are compared with the particles
+    (the abp2d ensemble), with the continuum's Richardson error of rho."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[3] / "examples" / "studies" / "polar2d_trap.toml").read_text().split("[quick]")[0]
+    text = text.replace("shape = [64, 64]", "shape = [32, 32]") + ENSEMBLE.format(m=10000, steps=1500, every=300,
+                                                                                   min_counts=25.0)
+    code, out, s = _run(tmp_path, text, "--accept-untrusted", cmd="compare")
+    cmp = s["compare"]["values"]
+    assert {"xy", "x", "y"} <= set(cmp) and cmp["xy"]["cells"] > 50
+    assert cmp["xy"]["chi2_per_dof"] < 1 + 5 * (2 / cmp["xy"]["dof"]) ** 0.5
