@@ -184,10 +184,28 @@ def plot_compare(folder) -> list[pathlib.Path]:
 
 def plot_hydrodynamics(folder) -> pathlib.Path:
     """hydro.png: radial densities of N trapped particles with RPY hydrodynamics (+- 1 SE) against the continuum
-    without and with the mean-field closure, from hydro.h5."""
+    without and with the mean-field closure (or, for the confined dipoles, the active pressure against the polar
+    angle), from hydro.h5."""
     from particles.brownian import estimators
 
+    import h5py
+
     folder = pathlib.Path(folder)
+    with h5py.File(folder / "hydro.h5", "r") as f:
+        dipoles = "dipoles" in f
+    if dipoles:  # the confined dipoles' closure test: the active pressure on a sphere against the polar angle
+        a, p = estimators.load(folder / "hydro.h5", "dipoles")
+        fig, ax = subplots(figsize=(6.4, 4.6))
+        ax.errorbar(a["theta"], a["pressure_particles"], yerr=a["pressure_particles_se"], fmt="o", ms=3,
+                    label=f"particles, RPY + 2s: <z^2>/<x^2> = {p['anisotropy_particles'][0]:.4f} +- "
+                          f"{p['anisotropy_particles'][1]:.4f}")
+        ax.plot(a["theta"], a["pressure_continuum"], "-",
+                label=f"continuum, mean field: <z^2>/<x^2> = {p['anisotropy_mean_field']:.4f}")
+        ax.set_xlabel("polar angle theta")
+        ax.set_ylabel(f"active pressure on |r| = {p['pressure_radius']:g}")
+        ax.set_title(f"N = {int(p['n_particles'])} confined dipoles, M = {int(p['realizations'])}")
+        ax.legend(fontsize=8)
+        return _save(fig, folder / "hydro.png")
     a, p = estimators.load(folder / "hydro.h5", "radial")
     rc = 0.5 * (a["r_edges"][1:] + a["r_edges"][:-1])
     fig, ax = subplots(figsize=(6.4, 4.6))

@@ -611,9 +611,13 @@ def run_compare(study: Study, folder: ResultsFolder, *, quiet: bool = False, sch
 
 
 def run_closure_test(study: Study, folder: ResultsFolder, *, quiet: bool = False) -> dict:
-    """``smolu closure-test``: the hydrodynamic ensemble of the study's ``[closure]`` table (N particles per trap,
-    RPY) and the closures' predictions of its two-body velocity and of its density (:func:`run_hydro_compare`)
-    on the study's grid."""
+    """``smolu closure-test``: the hydrodynamic ensemble of the study's ``[closure]`` table and the closures'
+    predictions: the model's own test where its adapter has one (``run_closure_test``: the confined dipoles), else
+    N particles per trap with RPY and the closures' two-body velocity and density (:func:`run_hydro_compare`), on
+    the study's grid."""
+    own = getattr(study.adapter, "run_closure_test", None)
+    if own is not None:
+        return own(study, folder, build_grid(study), quiet=quiet)
     return run_hydro_compare(study, folder, build_grid(study), quiet=quiet)
 
 

@@ -17,7 +17,7 @@ import dataclasses
 import numpy as np
 
 from .base import Adapter, field_sum
-from ..schema import INF, REQUIRED, key
+from ..schema import INF, REQUIRED, NotAvailableError, key
 
 __all__ = ["Dipoles3DAdapter"]
 
@@ -80,6 +80,36 @@ class Dipoles3DAdapter(Adapter, model="dipoles3d"):
         if conf is not None:
             out["confinement_width"] = float(np.sqrt(study["physics"]["kT"] / conf["strength"]))
         return out
+
+    def run_closure_test(self, study, folder, grid, *, quiet: bool = False) -> dict:
+        """``smolu closure-test``: N = ``closure.n_particles`` dipoles with full RPY hydrodynamics and the 2s pair flows
+        (``closure.realizations``, ``steps``, ``dt``, ``sample_every``, ``samples``, ``seed``) against the continuum
+        with the mean field and with the particles' own g(r) and g(r, cos)
+        (:func:`smolu.compare.dipoles.compare_confined_dipoles`): the anisotropy and the active pressure; hydro.h5,
+        summary section ``hydrodynamics``. Bulk fluid and p = z only."""
+        from ...compare.dipoles import compare_confined_dipoles
+
+        ph = study["physics"]
+        if ph["geometry"] != "unbounded" or list(ph["orientation"]) != [0.0, 0.0, 1.0] or ph["gravity"]:
+            raise NotAvailableError("closure-test of model 'dipoles3d' needs physics.geometry = \"unbounded\", "
+                                    "physics.orientation = [0, 0, 1] and no gravity (the particles' integrator)")
+        cl = study["closure"]
+        res = compare_confined_dipoles(study.geometry, kT=ph["kT"], confinement=self.confinement(study),
+                                       n_particles=cl["n_particles"], V2s=(ph["slip"] or {}).get("V2s", 0.0), grid=grid,
+                                       realizations=cl["realizations"], steps=cl["steps"], dt=cl["dt"],
+                                       sample_every=cl["sample_every"], samples=cl["samples"], seed=cl["seed"])
+        values = {"anisotropy_particles": [res.anisotropy_particles, res.anisotropy_particles_se],
+                  "anisotropy_mean_field": res.anisotropy_continuum, **{f"anisotropy_{k}": v for k, v in
+                                                                        res.anisotropy_closures.items()},
+                  "pressure_radius": res.pressure_radius, "realizations": cl["realizations"],
+                  "n_particles": cl["n_particles"]}
+        arrays = {"theta": res.theta, "pressure_particles": res.pressure_particles,
+                  "pressure_particles_se": res.pressure_particles_se, "pressure_continuum": res.pressure_continuum}
+        folder.write_h5("hydro.h5", {"dipoles": (arrays, values)})
+        folder.update_summary("hydrodynamics", [f"closure test: N = {cl['n_particles']} dipoles x "
+                                                f"{cl['realizations']} realizations with RPY and 2s pair flows",
+                                                *res.lines()], values)
+        return values
 
     def confinement(self, study):
         from particles.fields import SphericalConfinement

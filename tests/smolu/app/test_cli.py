@@ -238,3 +238,20 @@ def test_a_results_folder_that_is_a_file_is_refused_by_name(tmp_path, capsys):
     assert main(["run", str(study), "--out", str(tmp_path / "out"), "-q"]) == 1
     assert "is a file, not a folder" in capsys.readouterr().err
     assert (tmp_path / "out").read_text() == "not a folder"  # nothing lost
+
+
+def test_closure_test_of_the_confined_dipoles(tmp_path, capsys):
+    """closure-test of model dipoles3d: N dipoles with RPY and 2s flows against the mean field and the particles' own
+    g (a few realizations: the command and its files, not the physics, which tests/smolu/compare/test_dipoles.py
+    checks); a dipoles study on a wall is refused by name."""
+    path = ROOT / "examples" / "studies" / "dipoles3d_confined.toml"
+    small = ["--set", "closure.n_particles=4", "--set", "closure.realizations=4", "--set", "closure.steps=20",
+             "--set", "closure.sample_every=10", "--set", "closure.samples=2", "--set", "closure.dt=0.01"]
+    assert main(["closure-test", str(path), "--quick", "-q", "--out", str(tmp_path / "d"), *small]) == 0
+    text = (tmp_path / "d" / "summary.txt").read_text()
+    assert "closure test: N = 4 dipoles" in text and "tabulated_oriented" in text
+    assert (tmp_path / "d" / "hydro.png").exists()
+    capsys.readouterr()
+    wall = ROOT / "examples" / "studies" / "dipoles3d_wall.toml"
+    assert main(["closure-test", str(wall), "--quick", "-q", "--out", str(tmp_path / "w"), *small]) == 2
+    assert "needs physics.geometry = \"unbounded\"" in capsys.readouterr().err
