@@ -138,13 +138,23 @@ class ABP2DAdapter(Adapter, model="abp2d"):
     def exact_moment_series(self, study, times, initial):
         """``<r^2>(t)``, ``<r.p>(t)`` of the closed hierarchy (:func:`particles.exact.trap_moments_time`) from the
         initial ``r2`` and ``r_dot_p``, in a static trap without other forces (where the stationary moments are
-        exact too)."""
+        exact too); for free ABPs (no fields, hard box walls) the initial ``<r^2>`` plus the free MSD
+        (:func:`particles.exact.msd_free`)."""
         from particles import exact
 
-        if self.exact_trap_moments(study) is None or "r2" not in initial:
-            return None
         ph = study["physics"]
         d_t, d_r, mu_t = self.diffusivities(study)
+        free = not (ph["trap"] or (ph["force"] and any(ph["force"])) or ph["torque"] or ph["omega"] or ph["gravity"]
+                    or ph["walls"] or any(study["numerics"]["grid"]["periodic"]))
+        if free and "r2" in initial and abs(float(initial.get("r_dot_p", 0.0))) < 1e-12:
+            # free ABPs from orientations independent of the positions: <r^2>(t) = <r^2>(0) + MSD(t) (the
+            # displacement is independent of the start), <r.p>(t) = (v0/D_R)(1 - exp(-D_R t)); box edges are
+            # checked separately (edge_mass)
+            t = np.asarray(times, float)
+            return {"r2": float(initial["r2"]) + exact.msd_free(t, 2, d_t, d_r, ph["v0"]),
+                    "r_dot_p": ph["v0"] / d_r * (1 - np.exp(-d_r * t)) if d_r > 0 else ph["v0"] * t}
+        if self.exact_trap_moments(study) is None or "r2" not in initial:
+            return None
         return exact.trap_moments_time(np.asarray(times, float), 2, d_t, d_r, ph["v0"], mu_t * ph["trap"]["stiffness"],
                                        r2_0=max(float(initial["r2"]), 0.0),
                                        r_dot_p_0=float(initial.get("r_dot_p", 0.0)))

@@ -260,3 +260,17 @@ def test_the_moment_model_is_compared_cell_by_cell(tmp_path, capsys):
     cmp = s["compare"]["values"]
     assert {"xy", "x", "y"} <= set(cmp) and cmp["xy"]["cells"] > 50
     assert cmp["xy"]["chi2_per_dof"] < 1 + 5 * (2 / cmp["xy"]["dof"]) ** 0.5
+
+
+def test_free_abps_spread_by_the_exact_mean_square_displacement(tmp_path, capsys):
+    """No trap: <r^2>(t) = <r^2>(0) + MSD_free(t) (particles.exact.msd_free) at every frame; on cells
+    of a box that the cloud does not reach by t = 1 (h = 0.25, 64 x 64 x 16) the continuum meets it to 1 %; with h =
+    1.33 (12 x 12 x 8) it does not."""
+    text = EVOLVE.split("[ensemble]")[0].replace("[physics.trap]\nstiffness = 1.0\n", "")
+    text = text.replace("t_end = 0.05", "t_end = 1.0").replace("[-4.0, 4.0]", "[-8.0, 8.0]")
+    text += "[output]\nframes = 4\nfigures = false\n"
+    code, out, s = _run(tmp_path, text.replace("[32, 32, 8]", "[64, 64, 16]"))
+    checks = {c["name"]: c for c in s["trust"]["checks"]}
+    assert checks["exact_series_r2"]["ok"] and checks["exact_series_r_dot_p"]["ok"], _failed(s)
+    code, out, s = _run(tmp_path, text.replace("[32, 32, 8]", "[12, 12, 8]"))
+    assert "exact_series_r2" in _failed(s)
