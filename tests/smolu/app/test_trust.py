@@ -274,3 +274,22 @@ def test_free_abps_spread_by_the_exact_mean_square_displacement(tmp_path, capsys
     assert checks["exact_series_r2"]["ok"] and checks["exact_series_r_dot_p"]["ok"], _failed(s)
     code, out, s = _run(tmp_path, text.replace("[32, 32, 8]", "[12, 12, 8]"))
     assert "exact_series_r2" in _failed(s)
+
+
+def test_an_unrelaxed_sedimentation_ensemble_exits_3(tmp_path, capsys):
+    """The new user's 3D sedimentation: particles started at z = 1 and stopped at t = 0.3, long before the tail
+    fills (D_eff/v_s^2 = 2): <z> = 0.87 against the continuum's 1.72 (about 50 standard errors), and rho(z) per
+    cell far off, so compare exits 3 naming the relaxation. (Their <z> series has reached a plateau by then: the
+    drift check over the second half alone, 1.6 standard errors, would not see it.)"""
+    from pathlib import Path
+
+    path = Path(__file__).parents[3] / "examples" / "studies" / "height3d_sedimentation.toml"
+    out = tmp_path / "out"
+    code = main(["compare", str(path), "--out", str(out), "-q", "--set", "ensemble.start=[0.0, 0.0, 1.0]",
+                 "--set", "ensemble.steps=300", "--set", "ensemble.sample_every=30", "--set",
+                 "ensemble.realizations=5000", "--set", "numerics.grid.shape=[96, 12]", "--no-figures"])
+    s = json.loads((out / "summary.json").read_text())
+    failed = _failed(s)
+    assert code == 3 and "moment_mean_height" in capsys.readouterr().err
+    assert failed["moment_mean_height"]["value"] > 20 and "relaxation" in failed["moment_mean_height"]["advice"]
+    assert failed["chi2_rho_z"]["value"] > 5
