@@ -72,6 +72,17 @@ def _phi(x: np.ndarray) -> np.ndarray:
     return np.where(small, series, direct)
 
 
+def _times(t) -> np.ndarray:
+    """``t`` as a float array; ValueError unless finite and non-negative."""
+    try:
+        ta = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"t must be a non-negative number or array, got {t!r}") from None
+    if not np.all(np.isfinite(ta)) or np.any(ta < 0):
+        raise ValueError("t must be finite and non-negative")
+    return ta
+
+
 def msd_free(t, d, D_t, D_r, v0):
     """Mean-square displacement of a free ABP.
 
@@ -97,12 +108,7 @@ def msd_free(t, d, D_t, D_r, v0):
     """
     d = _dimension(d)
     D_t, D_r, v0 = (_v.nonnegative_scalar(x, n) for x, n in ((D_t, "D_t"), (D_r, "D_r"), (v0, "v0")))
-    try:
-        ta = np.asarray(t, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"t must be a non-negative number or array, got {t!r}") from None
-    if not np.all(np.isfinite(ta)) or np.any(ta < 0):
-        raise ValueError("t must be finite and non-negative")
+    ta = _times(t)
     x = (d - 1) * D_r * ta
     out = 2 * d * D_t * ta + 2 * v0**2 * ta * (ta * _phi(x))
     return float(out) if out.ndim == 0 else out
@@ -204,12 +210,7 @@ def trap_moments_time(t, d, D_t, D_r, v0, kappa, *, r2_0: float, r_dot_p_0: floa
     D_t, D_r, v0 = (_v.nonnegative_scalar(x, n) for x, n in ((D_t, "D_t"), (D_r, "D_r"), (v0, "v0")))
     kappa = _positive(kappa, "kappa")
     r2_0 = _v.nonnegative_scalar(r2_0, "r2_0")
-    try:
-        ta = np.asarray(t, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"t must be a non-negative number or array, got {t!r}") from None
-    if not np.all(np.isfinite(ta)) or np.any(ta < 0):
-        raise ValueError("t must be finite and non-negative")
+    ta = _times(t)
     if not math.isfinite(r_dot_p_0):
         raise ValueError(f"r_dot_p_0 must be finite, got {r_dot_p_0!r}")
     gamma = kappa + (d - 1) * D_r
