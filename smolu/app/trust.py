@@ -41,9 +41,15 @@ class record_warnings(warnings.catch_warnings):
         return self
 
     def messages(self) -> list[str]:
+        import pathlib
+
+        import smolu
+
+        home = str(pathlib.Path(smolu.__file__).resolve().parent)
         seen, out = set(), []
         for w in self.log:
-            if w.category is UserWarning and "smolu" in str(w.filename) and str(w.message) not in seen:
+            mine = str(pathlib.Path(w.filename).resolve()).startswith(home)
+            if w.category is UserWarning and mine and str(w.message) not in seen:
                 seen.add(str(w.message))
                 out.append(str(w.message))
         return out
