@@ -117,6 +117,7 @@ def test_explicit_2s_and_3t_transforms():
     assert np.allclose(w, (10 * np.pi * b**2 / 3) * (gh / k2)[:, None] * np.cross(k, ek), rtol=1e-13, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_regularisers_are_exact_outside_2b():
     """``gh``, ``gb`` are the transforms of the polynomial profiles of bump_profiles (measured 6e-15), which are
     even polynomials inside ``a = 2b`` joining ``1/r`` (C^5) and ``r`` (C^7) at a; ``gb = 1 + O(k^4)``; the radial
@@ -153,6 +154,7 @@ def test_regularisers_are_exact_outside_2b():
         assert abs(fb - (a * (x_b(r / a) - r / a) if r < a else 0.0)) < 2e-7
 
 
+@pytest.mark.slow
 def test_periodic_3d_kernels_converge_to_the_free_space_sums():
     """Periodic box, spacing b = 1, Gaussian blob (sigma = 2 b, resolved to 3e-9) 14 b from the target: the periodic
     convolution (Convolution, k = 0 dropped) of every mode equals the free-space direct sum of propulsion_t and

@@ -11,6 +11,7 @@ from smolu.models.fixed3d import ABPFixed3D
 FLUID = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))  # mu_T = 4/3
 
 
+@pytest.mark.slow
 def test_trapped_fixed_swimmer_is_a_shifted_gaussian():
     """Fixed p: the steady state is Gaussian about R_0 + v0 p/(mu_T k) with variance kT/k per axis."""
     k, v0 = 1.5, 1.0
