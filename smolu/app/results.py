@@ -492,13 +492,6 @@ def run_ensemble(study: Study, folder: ResultsFolder, *, quiet: bool = False, sc
     return _ensemble_results(study, folder, state, series, kind, elapsed, resumed=bool(done))
 
 
-class _FinishedState:
-    """The final state of a finished ensemble read back from ensemble.h5 (positions, orientations, step, time)."""
-
-    def __init__(self, positions, orientations, step, time):
-        self.positions, self.orientations, self.step, self.time = positions, orientations, step, time
-
-
 def _finished_ensemble(folder: ResultsFolder, steps: int):
     """``(state, series)`` of a finished ensemble of this study in the folder (ensemble.h5 at the last step), or
     None."""
@@ -514,7 +507,10 @@ def _finished_ensemble(folder: ResultsFolder, steps: int):
     keys = [k for k in ser if k not in ("step", "time")]
     series = [{"step": int(ser["step"][i]), "time": float(ser["time"][i]),
                **{k: [float(x) for x in ser[k][i]] for k in keys}} for i in range(len(ser["step"]))]
-    return _FinishedState(arrays["positions"], arrays["orientations"], int(params["step"]), float(params["time"])), series
+    from particles.brownian.integrators import EnsembleState
+
+    step = int(params["step"])  # the read-back state has no random streams: it is analysed, never stepped
+    return EnsembleState(arrays["positions"], arrays["orientations"], None, step, float(params["time"]) / step), series
 
 
 def _ensemble_results(study, folder, state, series, kind, elapsed, *, resumed=False, reused=False) -> dict:
@@ -597,8 +593,7 @@ def run_compare(study: Study, folder: ResultsFolder, *, quiet: bool = False, sch
     initial = None
     checks = []
     if study["numerics"]["solver"] != "steady":  # both sides must start from the same density, end at one time
-        grid = field.grid
-        c0, _ = continuum_summary(study, cont["equation"], build_initial(study, grid))
+        c0 = {k: v[0] for k, v in cont["series"].items() if k != "time"}  # frame 0 is the initial density
         initial = (c0, ens["series"][0])
         checks += TR.time_checks(study, cont, ens)
         lines += TR.time_lines(study, cont, ens)

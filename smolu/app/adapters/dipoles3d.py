@@ -131,8 +131,7 @@ class Dipoles3DAdapter(Adapter, model="dipoles3d"):
         closure = None
         if cl["name"] != "ideal":
             cls = registry.closure_class(cl["name"])
-            takes_n = "n_particles" in {f.name for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) \
-                else False
+            takes_n = "n_particles" in {f.name for f in dataclasses.fields(cls)}  # every Closure is a dataclass
             closure = registry.get(cl["name"], **({"n_particles": cl["n_particles"]} if takes_n else {}))
         slip = {k: v for k, v in (study["physics"]["slip"] or {}).items() if v} or None
         return {"closure": closure, "slip": slip, "orientation": tuple(study["physics"]["orientation"])}
