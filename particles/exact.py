@@ -30,6 +30,7 @@ __all__ = [
     "msd_free",
     "trap_moments",
     "trap_moments_time",
+    "free_moments_time",
     "angular_ground_eigenvalue",
     "SedimentationTail",
     "sedimentation_decay",
@@ -112,6 +113,22 @@ def msd_free(t, d, D_t, D_r, v0):
     x = (d - 1) * D_r * ta
     out = 2 * d * D_t * ta + 2 * v0**2 * ta * (ta * _phi(x))
     return float(out) if out.ndim == 0 else out
+
+
+def free_moments_time(t, d, D_t, D_r, v0, *, r2_0: float) -> dict:
+    """``<r^2>(t) = r2_0 + MSD(t)`` (:func:`msd_free`) and ``<r.p>(t) = v0 (1 - exp(-(d-1) D_r t))/((d-1) D_r)`` of free
+    ABPs whose orientations are independent of their initial positions (the displacement is independent of the
+    start and ``<r(0).p(t)> = 0``); ``v0 t`` for ``D_r = 0``."""
+    d = _dimension(d)
+    ta = _times(t)
+    D_r = _v.nonnegative_scalar(D_r, "D_r")
+    v0 = _v.nonnegative_scalar(v0, "v0")
+    g = (d - 1) * D_r
+    s = v0 * (1 - np.exp(-g * ta)) / g if g > 0 else v0 * ta
+    r2 = _v.nonnegative_scalar(r2_0, "r2_0") + msd_free(ta, d, D_t, D_r, v0)
+    if np.ndim(ta) == 0:
+        return {"r2": float(r2), "r_dot_p": float(s)}
+    return {"r2": r2, "r_dot_p": s}
 
 
 # --------------------------------------------------------------------------------------------------

@@ -497,3 +497,20 @@ def test_trap_moments_time_solves_the_closed_hierarchy(d, D_r):
     assert late["r2"] == pytest.approx(ss["r2"], rel=1e-12) and late["r_dot_p"] == pytest.approx(ss["r_dot_p"])
     with pytest.raises(ValueError, match="t must be finite and non-negative"):
         exact.trap_moments_time(-1.0, d, D_t, D_r, v0, kappa, r2_0=r2_0)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_free_moments_time_solve_the_free_hierarchy(d):
+    """kappa = 0 in the first two hierarchy equations, integrated numerically from <r.p>(0) = 0: the closed forms of
+    free_moments_time (r2_0 + msd_free and the relaxing <r.p>) to 1e-8; D_r = 0 is ballistic."""
+    from scipy.integrate import solve_ivp
+
+    D_t, D_r, v0, r2_0 = 0.7, 1.3, 2.0, 0.4
+    g = (d - 1) * D_r
+    t = np.linspace(0, 5, 21)
+    num = solve_ivp(lambda _, y: [v0 - g * y[0], 2 * d * D_t + 2 * v0 * y[0]], (0, 5), [0.0, r2_0], t_eval=t,
+                    rtol=1e-11, atol=1e-13)
+    got = exact.free_moments_time(t, d, D_t, D_r, v0, r2_0=r2_0)
+    np.testing.assert_allclose(got["r_dot_p"], num.y[0], rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(got["r2"], num.y[1], rtol=1e-8, atol=1e-10)
+    assert exact.free_moments_time(2.0, d, 0.0, 0.0, v0, r2_0=0.0) == pytest.approx({"r2": 16.0, "r_dot_p": 4.0})

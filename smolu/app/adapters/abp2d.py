@@ -147,12 +147,9 @@ class ABP2DAdapter(Adapter, model="abp2d"):
         free = not (ph["trap"] or (ph["force"] and any(ph["force"])) or ph["torque"] or ph["omega"] or ph["gravity"]
                     or ph["walls"] or any(study["numerics"]["grid"]["periodic"]))
         if free and "r2" in initial and abs(float(initial.get("r_dot_p", 0.0))) < 1e-12:
-            # free ABPs from orientations independent of the positions: <r^2>(t) = <r^2>(0) + MSD(t) (the
-            # displacement is independent of the start), <r.p>(t) = (v0/D_R)(1 - exp(-D_R t)); box edges are
-            # checked separately (edge_mass)
-            t = np.asarray(times, float)
-            return {"r2": float(initial["r2"]) + exact.msd_free(t, 2, d_t, d_r, ph["v0"]),
-                    "r_dot_p": ph["v0"] / d_r * (1 - np.exp(-d_r * t)) if d_r > 0 else ph["v0"] * t}
+            # free ABPs from orientations independent of the positions (box edges are checked by edge_mass)
+            return exact.free_moments_time(np.asarray(times, float), 2, d_t, d_r, ph["v0"],
+                                           r2_0=max(float(initial["r2"]), 0.0))
         if self.exact_trap_moments(study) is None or "r2" not in initial:
             return None
         return exact.trap_moments_time(np.asarray(times, float), 2, d_t, d_r, ph["v0"], mu_t * ph["trap"]["stiffness"],
