@@ -17,6 +17,7 @@ import numpy as np
 
 import particles
 from particles import fields as F
+import _record
 from particles.brownian.distributed import run_ensemble_distributed
 from particles.brownian.ensemble import run_ideal_ensemble
 
@@ -28,6 +29,7 @@ def main():
     ap.add_argument("--scheduler", default=None)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
+    load_before = _record.load_average()
     fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
     kw = dict(fluid=fluid, positions=np.zeros((1, 3)), orientations=[[1.0, 0, 0]], realizations=args.m, kT=1.0,
               dt=1e-3, seed=1, v0=2.0, fields=F.HarmonicTraps(1.0), plane=(0, 0, 1), n_steps=args.n_steps,
@@ -61,6 +63,9 @@ def main():
     print(f"distributed {t_dist:8.3f} s  ({steps / t_dist:.3g} particle-steps/s; "
           f"cluster start {t_start:.2f} s not included)")
     print(f"bit-identical samples: {same}")
+    _record.record(__file__, {"m": args.m, "n_steps": args.n_steps, "workers": workers, "serial_s": t_serial,
+                              "distributed_s": t_dist, "cluster_start_s": t_start, "ratio": t_serial / t_dist,
+                              "bit_identical": bool(same)}, load_before)
 
 
 if __name__ == "__main__":

@@ -36,6 +36,7 @@ os.environ.setdefault("OMP_NUM_THREADS", str(numba.get_num_threads()))
 
 import numpy as np  # noqa: E402
 
+import _record  # noqa: E402
 import particles  # noqa: E402
 from particles.modes import MODES  # noqa: E402
 from particles.plane import FreeSurface  # noqa: E402
@@ -331,13 +332,16 @@ def check_noise(h=1.5):
 
 
 def timings(sizes):
+    load_before = _record.load_average()
+    figures = {}
     fs = FreeSurface(1.0, ETA)
     print(f"numba threads: {numba.get_num_threads()}, OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}")
     print("load average:", uptime())
     pos, F, T, modes = configuration(8)
     t0 = time.perf_counter()
     fs.rigid_body_motion(pos, forces=F, torques=T, modes=modes)
-    print(f"first call (compile or cache load + run, N=8): {time.perf_counter() - t0:.2f} s")
+    figures["first_call_s"] = time.perf_counter() - t0
+    print(f"first call (compile or cache load + run, N=8): {figures['first_call_s']:.2f} s")
 
     def best(fn, reps):
         ts = []
@@ -363,7 +367,10 @@ def timings(sizes):
         ps, ps_med = best(theirs, reps)
         print(f"N={n:5d}  smolu FreeSurface {ours * 1e3:9.2f} ms (median {ours_med * 1e3:.2f})  PyStokes interface "
               f"{ps * 1e3:9.2f} ms (median {ps_med * 1e3:.2f})  ratio {ps / ours:5.2f}x", flush=True)
+        figures[n] = {"smolu_min_s": ours, "smolu_median_s": ours_med, "pystokes_min_s": ps, "pystokes_median_s": ps_med,
+                      "ratio": ps / ours}
     print("load average:", uptime())
+    _record.record(__file__, figures, load_before)
 
 
 def main(sizes, check=True):

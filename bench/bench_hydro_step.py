@@ -13,6 +13,7 @@ import time
 import numba
 import numpy as np
 
+import _record
 import particles
 from particles import fields as F
 from particles.brownian.hydro import make_hydrodynamic_integrator
@@ -26,6 +27,8 @@ def configuration(n, phi=0.1, seed=0):
 
 
 def main(sizes):
+    load_before = _record.load_average()
+    figures = {}
     fluid = particles.Unbounded(radius=1.0, viscosity=1.0)
     print(f"numba threads {numba.get_num_threads()}")
     for n in sizes:
@@ -42,6 +45,9 @@ def main(sizes):
             times[kind] = (time.perf_counter() - t0) / reps
         print(f"N={n:5d}: Cholesky {times['cholesky'] * 1e3:9.1f} ms/step, Lanczos {times['lanczos'] * 1e3:8.1f} ms/step, "
               f"ratio {times['cholesky'] / times['lanczos']:.1f}x", flush=True)
+        figures[n] = {"cholesky_s_per_step": times["cholesky"], "lanczos_s_per_step": times["lanczos"],
+                      "ratio": times["cholesky"] / times["lanczos"]}
+    _record.record(__file__, figures, load_before)
 
 
 if __name__ == "__main__":

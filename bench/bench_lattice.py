@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+import _record
 import particles
 from particles import fields as F
 from particles.brownian import deterministic as D
@@ -51,11 +52,14 @@ def run(fluid, traps, pos0, p0, vs, t_end):
 
 def main(argv):
     reps = int(argv[argv.index("--reps") + 1]) if "--reps" in argv else 3
+    load_before = _record.load_average()
+    figures = {}
     fluid, traps, pos0, p0, vs, tau_r = setup()
     slow = _PythonPath(radius=fluid.radius, viscosity=fluid.viscosity)
     t0 = time.perf_counter()
     run(fluid, traps, pos0, p0, vs, 1.0)
-    print(f"first call (compile or cache load, t_end = 1): {time.perf_counter() - t0:.2f} s")
+    figures["first_call_s"] = time.perf_counter() - t0
+    print(f"first call (compile or cache load, t_end = 1): {figures['first_call_s']:.2f} s")
     print("load average:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
     for t_end, label in ((400.0, "t = 400"), (400 * tau_r, f"t = 400 tau_r = {400 * tau_r:.0f}")):
         times = {"compiled": [], "rigid_body_motion": []}
@@ -67,13 +71,16 @@ def main(argv):
         diff = max(np.abs(trc.positions[-1] - trp.positions[-1]).max(),
                    np.abs(trc.orientations[-1] - trp.orientations[-1]).max())
         best = {k: min(v) for k, v in times.items()}
+        figures[label] = {k: _record.summary(v) for k, v in times.items()}
+        figures[label].update(ratio=best["rigid_body_motion"] / best["compiled"], max_difference=float(diff))
         med = {k: float(np.median(v)) for k, v in times.items()}
         print(f"{label}: compiled {best['compiled']:.3f} s (median {med['compiled']:.3f}), rigid_body_motion "
               f"{best['rigid_body_motion']:.2f} s (median {med['rigid_body_motion']:.2f}): "
               f"{best['rigid_body_motion'] / best['compiled']:.1f}x; rhs calls {trc.solution.nfev} / "
               f"{trp.solution.nfev}; final states differ by {diff:.1e}")
-    noisy(fluid, traps, pos0, p0, vs, reps)
+    figures["noisy_s_per_realization_step"] = noisy(fluid, traps, pos0, p0, vs, reps)
     print("load average:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
+    _record.record(__file__, figures, load_before)
 
 
 def noisy(fluid, traps, pos0, p0, vs, reps):
@@ -107,6 +114,7 @@ def noisy(fluid, traps, pos0, p0, vs, reps):
     print(f"with noise (kT = {kT}, dt = {dt}), cost per realization-step, best of {reps}:")
     for name, v in per.items():
         print(f"  {name}: {min(v) * 1e6:.2f} us ({min(v) / base:.2f}x the compiled monolayer)")
+    return {name: _record.summary(v) for name, v in per.items()}
 
 
 if __name__ == "__main__":

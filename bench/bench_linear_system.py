@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+import _record
 import particles as P
 
 
@@ -52,13 +53,17 @@ def main() -> None:
     ap.add_argument("--n", type=int, nargs="+", default=[100, 1000])
     ap.add_argument("--order", type=int, default=3)
     args = ap.parse_args()
+    load_before = _record.load_average()
+    figures = {"order": args.order}
     geo = P.Unbounded(1.0, 1.0)
     rng = np.random.default_rng(0)
     t0 = time.perf_counter()
     small = suspension(8, rng)
     geo.rigid_body_motion(small, np.ones((8, 3)), order=args.order, solver="krylov")
-    print(f"first call (compile or cache load) {time.perf_counter() - t0:.2f} s")
+    figures["first_call_s"] = time.perf_counter() - t0
+    print(f"first call (compile or cache load) {figures['first_call_s']:.2f} s")
     peak = peak_flops()
+    figures["peak_flops"] = peak
     print(f"load average {os.getloadavg()[0]:.2f}; peak {peak / 1e9:.1f} GFlop/s (2-thread matmul); order "
           f"{args.order}; relative residual 1e-8")
     print(f"{'N':>5} {'unknowns':>8} {'action s':>8} {'floor s':>7} {'ratio':>5} {'rhs s':>6} {'cg it':>5} "
@@ -91,10 +96,14 @@ def main() -> None:
         rhs = time.perf_counter() - t0
         assert np.abs(out["jacobi"][2] - out["krylov"][2]).max() < 1e-6 * np.abs(out["krylov"][2]).max()
         direct = f"{out['direct'][0]:8.2f}" if "direct" in out else f"{'-':>8}"
+        figures[n] = {"action_s": act, "floor_s": floor, "ratio": act / floor, "rhs_s": rhs,
+                      **{f"{k}_s": v[0] for k, v in out.items()}, **{f"{k}_iterations": v[1] for k, v in out.items()}}
         print(f"{n:5d} {n * m:8d} {act:8.3f} {floor:7.3f} {act / floor:5.1f} {rhs:6.2f} {out['krylov'][1]:5d} "
               f"{out['krylov'][0]:6.2f} {out['jacobi'][1]:6d} {out['jacobi'][0]:6.2f} {direct}")
     print(f"flops per pair of the induced action: {flops} ({len(tr._phi_table[0])} + {len(tr._chi_table[0])} table "
           f"entries)")
+    figures["flops_per_pair"] = flops
+    _record.record(__file__, figures, load_before)
 
 
 if __name__ == "__main__":

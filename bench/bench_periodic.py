@@ -25,6 +25,7 @@ import numba
 import numpy as np
 import scipy.fft
 
+import _record
 import particles
 from particles.brownian.hydro import make_hydrodynamic_integrator
 
@@ -39,6 +40,7 @@ def _best(fn, repeat=3):
 
 
 def main(n=10_000, tol=1e-4, phi=0.1):
+    load_before = _record.load_average()
     b = 1.0
     L = (n * 4 * np.pi / 3 * b**3 / phi) ** (1 / 3)
     print(f"numba threads {numba.get_num_threads()}, load average {os.getloadavg()}, N = {n}, phi = {phi}, "
@@ -81,8 +83,12 @@ def main(n=10_000, tol=1e-4, phi=0.1):
     bd = _best(lambda: step(st, 1))
     print(f"Brownian step (hydrodynamics, self-propulsion, split noise): {bd:.2f} s (target < 1 s); "
           f"{bd / act:.1f} actions")
-    pystokes_comparison()
+    figures = {"n": n, "tol": tol, "phi": phi, "first_call_s": first, "action_s": act, "real_space_s": real,
+               "neighbour_list_s": pairs, "wave_space_s": wave, "fft_floor_s": fft, "action_over_fft_floor": act / fft,
+               "dense_reference_N": m, "dense_reference_s": dense, "brownian_step_s": bd}
+    figures["pystokes"] = pystokes_comparison()
     print(f"load average after: {os.getloadavg()}")
+    _record.record(__file__, figures, load_before)
 
 
 def pystokes_comparison(n=1000, phi=0.1):
@@ -90,7 +96,7 @@ def pystokes_comparison(n=1000, phi=0.1):
         import pystokes
     except ImportError:
         print("PyStokes not installed (pip install .[bench]): comparison skipped")
-        return
+        return None
     b, eta = 1.0, 1 / 6
     L = (n * 4 * np.pi / 3 / phi) ** (1 / 3)
     rng = np.random.default_rng(5)
@@ -117,6 +123,8 @@ def pystokes_comparison(n=1000, phi=0.1):
     err = lambda u: np.abs(u - ref).max() / np.abs(ref).max()  # noqa: E731
     print(f"N = {n}: smolu (tol 1e-4) {ours * 1e3:.1f} ms, error {err(V):.1e}; PyStokes periodic mobilityTT "
           f"{theirs:.1f} s, error {err(vp):.1e}; ratio {theirs / ours:.0f}x (target >= 100x)")
+    return {"n": n, "smolu_s": ours, "smolu_error": err(V), "pystokes_s": theirs, "pystokes_error": err(vp),
+            "ratio": theirs / ours}
 
 
 if __name__ == "__main__":

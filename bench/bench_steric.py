@@ -29,6 +29,7 @@ import time
 import numba
 import numpy as np
 
+import _record
 from particles import Unbounded
 from particles import fields as F
 from particles.brownian import steric
@@ -126,10 +127,13 @@ def cold_compile_time() -> float:
 
 
 def main(quick: bool, cold: bool):
+    load_before = _record.load_average()
+    figures = {}
     print(f"numba threads: {numba.get_num_threads()}, threading layer after the first run below; load average "
           f"{os.getloadavg()}")
     if cold:
-        print(f"first call in a fresh numba cache (compile): {cold_compile_time():.1f} s")
+        figures["cold_first_call_s"] = cold_compile_time()
+        print(f"first call in a fresh numba cache (compile): {figures['cold_first_call_s']:.1f} s")
     plane = (0.0, 0.0, 1.0)
     sizes = (10_000,) if quick else (10_000, 100_000)
     for n in sizes:
@@ -166,6 +170,10 @@ def main(quick: bool, cold: bool):
             numpy_baseline(pos, ori, L, nb)
             base = n * nb / (time.perf_counter() - t0)
             best = results[(0.8, True)]
+            figures[f"N{n}_{kind}"] = {"steric": {f"skin {s:g}{'' if srt else ' unsorted'}": r
+                                                  for (s, srt), r in results.items()},
+                                       "steric_without_wca": free, "ideal_kind": ideal, "numpy_baseline": base,
+                                       "over_baseline": best / base, "over_ideal_kind": best / ideal}
             print(f"N = {n}, {kind}: steric (WCA) particle-steps/s: " + ", ".join(
                 f"skin {s:g}{'' if srt else ' unsorted'} {r:.3g}" for (s, srt), r in results.items()))
             print(f"    ideal paths: steric kind without WCA {free:.3g}/s, ideal kind (one realization of N) "
@@ -173,6 +181,7 @@ def main(quick: bool, cold: bool):
                   f"{best / base:.0f}x, / ideal kind {best / ideal:.2f}x; target 2e7 at N = 1e5: "
                   f"{'reached' if best >= 2e7 else 'not reached'}" + ("" if n == 100_000 else " (N = 1e4 here)"))
     print(f"load average after: {os.getloadavg()}")
+    _record.record(__file__, figures, load_before)
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ os.environ.setdefault("OMP_NUM_THREADS", str(numba.get_num_threads()))
 
 import numpy as np  # noqa: E402
 
+import _record  # noqa: E402
 import particles  # noqa: E402
 from particles.plane import Wall  # noqa: E402
 
@@ -118,13 +119,16 @@ def compare(pystokes):
 
 
 def main(sizes, check=True):
+    load_before = _record.load_average()
+    figures = {"sizes": {}}
     wall = Wall(B, ETA)
     print(f"numba threads: {numba.get_num_threads()}, OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}")
     print("load average:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
     pos, F, T, modes = configuration(8)
     t0 = time.perf_counter()
     wall.rigid_body_motion(pos, forces=F, torques=T, modes=modes)
-    print(f"first call (compile or cache load + run, N=8): {time.perf_counter() - t0:.2f} s")
+    figures["first_call_s"] = time.perf_counter() - t0
+    print(f"first call (compile or cache load + run, N=8): {figures['first_call_s']:.2f} s")
     try:
         import pystokes
     except ImportError:
@@ -136,6 +140,7 @@ def main(sizes, check=True):
         old, _ = best_of(lambda: (wall._bulk.rigid_body_motion(pos, forces=F, torques=T, modes=modes),
                                   wall._images(pos, F, T, modes, compiled=False)), 1)
         print(f"N={n:5d}  compiled {new * 1e3:9.2f} ms  old numpy images {old * 1e3:9.1f} ms  ratio {old / new:7.1f}x")
+        figures[f"numpy_images_N{n}"] = {"compiled_s": new, "numpy_s": old, "ratio": old / new}
     for n in sizes:
         pos, F, T, modes = configuration(n)
         reps = 10 if n <= 1000 else 4
@@ -151,13 +156,17 @@ def main(sizes, check=True):
             if pystokes is not None:
                 t_theirs.append(best_of(lambda: pystokes_all(rbm, inp, n), 1)[0])
         a = min(t_ours)
+        figures["sizes"][n] = {"smolu": _record.summary(t_ours), "ns_per_pair": a / n**2 * 1e9}
         line = f"N={n:5d}  smolu {a * 1e3:9.2f} ms (median {np.median(t_ours) * 1e3:.2f}; {a / n**2 * 1e9:.1f} ns/pair)"
         if pystokes is not None:
             c = min(t_theirs)
+            figures["sizes"][n].update(pystokes=_record.summary(t_theirs), ratio_min=c / a,
+                                       ratio_median=float(np.median(t_theirs) / np.median(t_ours)))
             line += (f"  PyStokes wallBounded {c * 1e3:9.2f} ms (median {np.median(t_theirs) * 1e3:.2f})"
                      f"  ratio {c / a:5.2f}x (medians {np.median(t_theirs) / np.median(t_ours):5.2f}x)")
         print(line, flush=True)
     print("load average:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
+    _record.record(__file__, figures, load_before)
     if pystokes is not None and check:
         compare(pystokes)
 
