@@ -6,9 +6,15 @@ sample; in Brownian dynamics M changes every step, so a step pays assembly + fac
 Lanczos: lanczos_sqrt on Unbounded.apply_mobility (compiled O(N^2) action), tol 1e-3 (default rule:
 three successive estimates below tol); reports products M v per sample.
 
+The factorisation is also timed against plain ``scipy.linalg.cholesky(M, lower=True)`` on the same matrix,
+and against LAPACK's potrf alone (``scipy.linalg.cholesky(M.T, lower=False, check_finite=False)``: no checks,
+the symmetric M handed over in Fortran order), alternately (``_record.interleaved``, min and median):
+``cholesky_factor`` adds its checks (finite, symmetric, by two matrix-vector products) to that potrf.
+
 Run:  python bench/bench_noise.py [N ...]      (default 256 1024)
 Threads: BLAS (OpenBLAS/MKL) and numba use all cores unless OMP_NUM_THREADS / NUMBA_NUM_THREADS say
-otherwise; timings are the best of repeated runs (Lanczos: best over 20 xi, median printed too).
+otherwise; timings are the best of repeated runs (Lanczos: best over 20 xi, median printed too). The run is
+appended to bench/records/bench_noise.json with the load average before and after.
 """
 
 from __future__ import annotations
@@ -19,6 +25,9 @@ import time
 
 import numba
 import numpy as np
+import scipy.linalg
+
+import _record
 
 import particles
 from particles import configurations
@@ -52,7 +61,15 @@ def bench(n, samples=20):
 
     reps_dense = 3 if n <= 512 else 2
     t_assemble, M = best_time(lambda: fluid.mobility_matrix(pos), reps_dense)
-    t_factor, factor = best_time(lambda: cholesky_factor(M), reps_dense)
+    fac = _record.interleaved({"cholesky_factor": lambda: cholesky_factor(M),
+                               "scipy": lambda: scipy.linalg.cholesky(M, lower=True),
+                               # LAPACK alone: no checks, M^T = M handed over in Fortran order (a plain copy)
+                               "potrf": lambda: scipy.linalg.cholesky(M.T, lower=False, check_finite=False)},
+                              repeats=5 if n <= 512 else 3, warmup=1)
+    fac = {k: _record.summary(v) for k, v in fac.items()}
+    t_factor = fac["cholesky_factor"]["min"]
+    factor = cholesky_factor(M)
+    err = float(np.abs(factor.lower - scipy.linalg.cholesky(M, lower=True)).max() / np.abs(factor.lower).max())
     t_sample = best_time(lambda: [cholesky_noise(factor, x) for x in xis], 3)[0] / samples
     t_apply = best_time(lambda: op(xis[0]), 50)[0]
 
@@ -63,12 +80,13 @@ def bench(n, samples=20):
         t_lanczos.append(time.perf_counter() - t0)
         iters.append(info.iterations)
         errs.append(info.error)
-    return dict(n=n, t_assemble=t_assemble, t_factor=t_factor, t_sample=t_sample, t_apply=t_apply,
+    return dict(n=n, t_assemble=t_assemble, t_factor=t_factor, factor=fac, factor_vs_scipy_rel_diff=err, t_sample=t_sample, t_apply=t_apply,
                 t_lanczos=float(np.min(t_lanczos)), t_lanczos_median=float(np.median(t_lanczos)),
                 iters=(min(iters), float(np.mean(iters)), max(iters)), err=max(errs))
 
 
 def main(argv):
+    load_before = _record.load_average()
     sizes = [int(a) for a in argv] or [256, 1024]
     print(f"Brownian noise sample, RPY grand mobility, phi = {PHI}, radius {B}, tol = {TOL:g}; "
           f"numba threads {numba.get_num_threads()}, cpus {os.cpu_count()}, load {os.getloadavg()[0]:.1f}")
@@ -87,6 +105,17 @@ def main(argv):
     print("chol/step = assemble + factor + one L xi (M changes every step); step ratio = chol/step / Lanczos;\n"
           "sample ratio = L xi / Lanczos (a reused factor, M fixed); Mv/sample = mean [min-max] products "
           f"over 20 xi; largest final Lanczos estimate {max(r['err'] for r in rows):.2e}")
+    print("\nfactorisation of the same M, alternating: cholesky_factor (checks + potrf) vs scipy.linalg.cholesky"
+          "(M, lower=True)")
+    for r in rows:
+        ours, theirs = r["factor"]["cholesky_factor"], r["factor"]["scipy"]
+        print(f"  6N = {6 * r['n']:5d}: cholesky_factor {ours['min']:.3f} s (median {ours['median']:.3f}), scipy "
+              f"{theirs['min']:.3f} s (median {theirs['median']:.3f}), ratio {ours['min'] / theirs['min']:.3f} "
+              f"(median {ours['median'] / theirs['median']:.3f}); factors differ by {r['factor_vs_scipy_rel_diff']:.1e}")
+        bare = r["factor"]["potrf"]
+        print(f"  {'':12s}potrf alone (no checks) {bare['min']:.3f} s (median {bare['median']:.3f}): the checks cost "
+              f"{ours['min'] / bare['min'] - 1:+.1%} (median {ours['median'] / bare['median'] - 1:+.1%})")
+    _record.record(__file__, {str(r["n"]): {k: v for k, v in r.items() if k != "n"} for r in rows}, load_before)
 
 
 if __name__ == "__main__":

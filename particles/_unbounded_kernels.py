@@ -1,9 +1,10 @@
 """Compiled matrix-free actions for the unbounded fluid (numba, parallel over receivers).
 
-One fused O(N^2) pass evaluates every pair term at once: RPY mobilities (far form; the overlap
-correction for r < 2b is added by the caller from a neighbour list) and the propulsion of all slip
-modes, or the flow and pressure at field points. Inputs are structure-of-arrays (component, N) so the
-inner loop vectorises. Formulas: :mod:`particles.greens.unbounded` (the numpy references, tested
+One O(N^2) sweep evaluates every pair term a call has: RPY mobilities (far form; the overlap
+correction for r < 2b is added by the caller from a neighbour list, needed only when the sweep reports a
+pair that close) and the propulsion of the slip modes (:func:`rigid_body_kernel`: :func:`_pair_rows`,
+compiled once per combination of terms, on numba's thread count), or the flow and pressure at field points
+(:func:`flow_kernel`). Inputs are structure-of-arrays (component, N) so the inner loop vectorises. Formulas: :mod:`particles.greens.unbounded` (the numpy references, tested
 against each other in tests/particles/test_unbounded.py).
 
 Tensor storage here: E, A (2s, 3a) as symmetric 6-vectors (xx, xy, xz, yy, yz, zz); S, B (3s, 4a) as
@@ -21,10 +22,12 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import prange
 
 from ._jit import SAFE_FASTMATH, jit, kernel
+from ._threads import run_chunks
 
 
 @jit(inline="always", fastmath=SAFE_FASTMATH)
@@ -92,19 +95,224 @@ def _swirl(ax, ay, az, dx, dy, dz, q):
     return q * cx, q * cy, q * cz
 
 
-@jit(parallel=True, fastmath=SAFE_FASTMATH)
-def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg):
-    """Add pair contributions (j != i) to vel, omg (3, N): mobility (far RPY) and propulsion.
+#: sources per block of :func:`_pair_rows` (every source array of a block stays in L2: 44 doubles per source
+#: with all modes, 1024 sources = 360 kB of the 1 MB L2 here)
+PAIR_BLOCK = 1024
+#: below this many pairs a call runs on one thread (starting threads costs more than it saves)
+PAIR_THREAD_MIN = 200_000
 
-    flags: int array [has_F, has_T, has_2s, has_3t, has_3a, has_3s, has_4a].
+
+@jit(fastmath=SAFE_FASTMATH)
+def _pair_rows(i0, i1, x, y, z, force, torque, e2s, v3t, a3a, s3s, b4a, b, vel, omg, near):
+    """The pair sums of :func:`rigid_body_kernel` for receivers i0 <= i < i1, specialised at compile time.
+
+    A source array that is ``None`` drops its term when numba compiles this function (branch pruning on
+    ``is not None`` of an argument), so every combination of terms is its own loop without a runtime test
+    inside; a combination compiles when a call first needs it. x, y, z (N,) and the sources (k, N) are
+    structure-of-arrays, the loop over sources j is branch-free (the self pair: 1/r = 0 by a select) and
+    vectorises; one sqrt and one division per pair. Sources are taken in blocks of ``PAIR_BLOCK`` (kept in
+    L2 across the receivers). Coefficients: as :func:`_rigid_body_row` with the constants folded in; ``force``
+    and ``torque`` come multiplied by 1/(8 pi eta) (:func:`rigid_body_kernel`), so no factor per pair.
+    ``near[0]`` is set to 1 if a pair of these receivers is closer than 2b (the first pass counts them, on the
+    ports the sqrt and division leave idle), so the caller needs no neighbour search to know there is none.
     """
-    for i in prange(pos.shape[1]):
-        _rigid_body_row(i, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg)
+    n = x.shape[0]
+    lim = 4.0 * b * b * (1.0 + 1e-12)  # conservative: the caller's exact test decides
+    close = 0
+    b2 = b * b
+    b3 = b2 * b
+    b4 = b2 * b2
+    b5 = b4 * b
+    kf2 = (2.0 / 3.0) * b2               # F: V = (1/r + kf2/r^3) F + (1/r^3 - kf3/r^5) (x.F) x, Omega = F x x/r^3
+    kf3 = 2.0 * b2                       # T: V = T x x/r^3, Omega = 1.5 (x.T) x/r^5 - 0.5 T/r^3
+    k2a = (8.0 / 3.0) * b4               # 2s: V = k2a E.x/r^5 + phi (k2b - k2c/r^2) x, Omega = -k2b/r^5 x (E.x)
+    k2b = 2.5 * b2
+    k2c = (20.0 / 3.0) * b4
+    k3t1 = b3 / 15.0                     # 3t: V = k3t1 (x.u) x/r^5 - k3t2 u/r^3
+    k3t2 = b3 / 45.0
+    k3a1 = -b3 / 9.0                     # 3a: V = k3a1/r^5 x (A.x), Omega = k3a1 A.x/r^5 + k3a2 phi x/r^2
+    k3a2 = (5.0 / 18.0) * b3
+    ks1 = (25.0 / 24.0) * b5             # 3s: V = (ks1/r^7 - ks2/r^5) S:xx + psi (ks3 - ks4/r^2) x,
+    ks2 = (7.0 / 48.0) * b3              #     Omega = -ks3/r^7 x (S:xx)
+    ks3 = (35.0 / 48.0) * b3
+    ks4 = (175.0 / 72.0) * b5
+    k4a1 = -b4 / 60.0                    # 4a: V = k4a1/r^7 x (B:xx), Omega = k4a2 B:xx/r^7 + k4a3 psi x/r^2
+    k4a2 = -b4 / 40.0
+    k4a3 = (7.0 / 120.0) * b4
+    rinv = np.empty(PAIR_BLOCK)
+    for j0 in range(0, n, PAIR_BLOCK):
+        j1 = min(n, j0 + PAIR_BLOCK)
+        for i in range(i0, i1):
+            xi, yi, zi = x[i], y[i], z[i]
+            for j in range(j0, j1):  # pass 1: 1/r of the block, the one sqrt and division per pair; the
+                dx = xi - x[j]        # terms (pass 2) then wait on no long-latency result
+                dy = yi - y[j]
+                dz = zi - z[j]
+                r2 = dx * dx + dy * dy + dz * dz
+                rinv[j - j0] = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
+                close += (r2 < lim) & (r2 > 0.0)
+            vx = vy = vz = 0.0
+            wx = wy = wz = 0.0
+            for j in range(j0, j1):  # pass 2: the terms, multiply-adds only
+                dx = xi - x[j]
+                dy = yi - y[j]
+                dz = zi - z[j]
+                idr = rinv[j - j0]
+                idr2 = idr * idr
+                idr3 = idr2 * idr
+                idr5 = idr3 * idr2
+                idr7 = idr5 * idr2
+                # a slip term is a vector (added as is), a multiple of x, or x cross a vector; the multiples of
+                # x and the crossed vectors of all slip terms are summed first: one x and one cross per pair
+                cv = 0.0                 # V += cv x + x cross pv
+                cw = 0.0                 # Omega += cw x + x cross pw
+                pvx = pvy = pvz = 0.0
+                pwx = pwy = pwz = 0.0
+                if force is not None:
+                    fx, fy, fz = force[0, j], force[1, j], force[2, j]
+                    a = idr + kf2 * idr3
+                    c = (idr3 - kf3 * idr5) * (dx * fx + dy * fy + dz * fz)
+                    vx += a * fx + c * dx
+                    vy += a * fy + c * dy
+                    vz += a * fz + c * dz
+                    wx += idr3 * (fy * dz - fz * dy)
+                    wy += idr3 * (fz * dx - fx * dz)
+                    wz += idr3 * (fx * dy - fy * dx)
+                if torque is not None:
+                    tx, ty, tz = torque[0, j], torque[1, j], torque[2, j]
+                    vx += idr3 * (ty * dz - tz * dy)
+                    vy += idr3 * (tz * dx - tx * dz)
+                    vz += idr3 * (tx * dy - ty * dx)
+                    s = 1.5 * idr5 * (dx * tx + dy * ty + dz * tz)
+                    u = 0.5 * idr3
+                    wx += s * dx - u * tx
+                    wy += s * dy - u * ty
+                    wz += s * dz - u * tz
+                if e2s is not None:
+                    ex = e2s[0, j] * dx + e2s[1, j] * dy + e2s[2, j] * dz
+                    ey = e2s[1, j] * dx + e2s[3, j] * dy + e2s[4, j] * dz
+                    ez = e2s[2, j] * dx + e2s[4, j] * dy + e2s[5, j] * dz
+                    al = k2a * idr5
+                    vx += al * ex
+                    vy += al * ey
+                    vz += al * ez
+                    cv += (ex * dx + ey * dy + ez * dz) * idr5 * (k2b - k2c * idr2)
+                    ga = k2b * idr5
+                    pwx -= ga * ex
+                    pwy -= ga * ey
+                    pwz -= ga * ez
+                if v3t is not None:
+                    ux, uy, uz = v3t[0, j], v3t[1, j], v3t[2, j]
+                    cv += k3t1 * idr5 * (dx * ux + dy * uy + dz * uz)
+                    u = k3t2 * idr3
+                    vx -= u * ux
+                    vy -= u * uy
+                    vz -= u * uz
+                if a3a is not None:
+                    ax = a3a[0, j] * dx + a3a[1, j] * dy + a3a[2, j] * dz
+                    ay = a3a[1, j] * dx + a3a[3, j] * dy + a3a[4, j] * dz
+                    az = a3a[2, j] * dx + a3a[4, j] * dy + a3a[5, j] * dz
+                    qa = k3a1 * idr5
+                    pvx += qa * ax
+                    pvy += qa * ay
+                    pvz += qa * az
+                    wx += qa * ax
+                    wy += qa * ay
+                    wz += qa * az
+                    cw += k3a2 * idr7 * (ax * dx + ay * dy + az * dz)
+                if s3s is not None or b4a is not None:
+                    xx, yy, zz = dx * dx, dy * dy, dz * dz
+                    xy2, xz2, yz2 = 2.0 * dx * dy, 2.0 * dx * dz, 2.0 * dy * dz
+                if s3s is not None:
+                    sx = s3s[0, j] * xx + s3s[3, j] * yy + s3s[5, j] * zz + s3s[1, j] * xy2 + s3s[2, j] * xz2 \
+                        + s3s[4, j] * yz2
+                    sy = s3s[1, j] * xx + s3s[6, j] * yy + s3s[8, j] * zz + s3s[3, j] * xy2 + s3s[4, j] * xz2 \
+                        + s3s[7, j] * yz2
+                    sz = s3s[2, j] * xx + s3s[7, j] * yy + s3s[9, j] * zz + s3s[4, j] * xy2 + s3s[5, j] * xz2 \
+                        + s3s[8, j] * yz2
+                    al = ks1 * idr7 - ks2 * idr5
+                    vx += al * sx
+                    vy += al * sy
+                    vz += al * sz
+                    cv += (sx * dx + sy * dy + sz * dz) * idr7 * (ks3 - ks4 * idr2)
+                    ga = ks3 * idr7
+                    pwx -= ga * sx
+                    pwy -= ga * sy
+                    pwz -= ga * sz
+                if b4a is not None:
+                    sx = b4a[0, j] * xx + b4a[3, j] * yy + b4a[5, j] * zz + b4a[1, j] * xy2 + b4a[2, j] * xz2 \
+                        + b4a[4, j] * yz2
+                    sy = b4a[1, j] * xx + b4a[6, j] * yy + b4a[8, j] * zz + b4a[3, j] * xy2 + b4a[4, j] * xz2 \
+                        + b4a[7, j] * yz2
+                    sz = b4a[2, j] * xx + b4a[7, j] * yy + b4a[9, j] * zz + b4a[4, j] * xy2 + b4a[5, j] * xz2 \
+                        + b4a[8, j] * yz2
+                    qb = k4a1 * idr7
+                    pvx += qb * sx
+                    pvy += qb * sy
+                    pvz += qb * sz
+                    qc = k4a2 * idr7
+                    wx += qc * sx
+                    wy += qc * sy
+                    wz += qc * sz
+                    cw += k4a3 * idr7 * idr2 * (sx * dx + sy * dy + sz * dz)
+                if e2s is not None or v3t is not None or s3s is not None:
+                    vx += cv * dx
+                    vy += cv * dy
+                    vz += cv * dz
+                if e2s is not None or s3s is not None:
+                    wx += dy * pwz - dz * pwy
+                    wy += dz * pwx - dx * pwz
+                    wz += dx * pwy - dy * pwx
+                if a3a is not None or b4a is not None:
+                    vx += dy * pvz - dz * pvy
+                    vy += dz * pvx - dx * pvz
+                    vz += dx * pvy - dy * pvx
+                    wx += cw * dx
+                    wy += cw * dy
+                    wz += cw * dz
+            vel[0, i] += vx
+            vel[1, i] += vy
+            vel[2, i] += vz
+            omg[0, i] += wx
+            omg[1, i] += wy
+            omg[2, i] += wz
+    if close > 0:
+        near[0] = 1  # only ever 1 is written: threads racing here agree
+
+
+def _run_rows(n: int, rows, threads: int | None = None) -> None:
+    """Call ``rows(i0, i1)`` over the receivers 0..n on ``threads`` threads (numba's thread count by default;
+    :func:`particles._threads.run_chunks`: the compiled rows release the GIL), four chunks per thread handed out
+    from a shared counter; one thread below :data:`PAIR_THREAD_MIN` pairs."""
+    nt = numba.get_num_threads() if threads is None else int(threads)
+    run_chunks(n, rows, threads=max(1, min(nt, (n * n) // PAIR_THREAD_MIN)), chunks_per_thread=4)
+
+
+def rigid_body_kernel(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg, threads=None) -> bool:
+    """Add pair contributions (j != i) to vel, omg (3, N): mobility (far RPY) and propulsion; returns whether a
+    pair is closer than 2b (to rounding: True may still mean none is, False means none is).
+
+    pos (3, N); flags: int array [has_F, has_T, has_2s, has_3t, has_3a, has_3s, has_4a]: the terms whose flag
+    is 0 are not compiled in (:func:`_pair_rows`, one specialisation per combination, compiled on first use);
+    parallel over receivers on numba's thread count (``threads`` to override).
+    """
+    c8 = 1.0 / (8.0 * math.pi * float(eta))
+    src = [None if not flags[k] else np.ascontiguousarray(a, dtype=np.float64) * c8 if k < 2 else
+           np.ascontiguousarray(a, dtype=np.float64) for k, a in enumerate((force, torque, e2s, v3t, a3a, s3s, b4a))]
+    if not any(s is not None for s in src):
+        return False
+    x, y, z = (np.ascontiguousarray(pos[c], dtype=np.float64) for c in range(3))
+    b = float(b)
+    near = np.zeros(1, dtype=np.int64)
+    _run_rows(x.shape[0], lambda i0, i1: _pair_rows(i0, i1, x, y, z, *src, b, vel, omg, near), threads)
+    return bool(near[0])
 
 
 @jit(fastmath=SAFE_FASTMATH)
 def rigid_body_serial(pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg):
-    """:func:`rigid_body_kernel` on one thread (a few spheres: no thread launch per call)."""
+    """:func:`rigid_body_kernel` on one thread with the terms selected at run time by ``flags`` (one compiled
+    function for every combination: called from compiled code, :func:`uniaxial_motion`; the reference that the
+    specialised :func:`_pair_rows` is tested against)."""
     for i in range(pos.shape[1]):
         _rigid_body_row(i, pos, force, torque, e2s, v3t, a3a, s3s, b4a, flags, b, eta, vel, omg)
 

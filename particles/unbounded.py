@@ -181,15 +181,17 @@ class Unbounded(Geometry, name="unbounded"):
         vel = np.zeros((3, n))
         omg = np.zeros((3, n))
         args, flags = self._kernel_args(f, t, modes)
+        close = False
         if n > 1 and np.any(flags):
-            rigid_body_kernel(np.ascontiguousarray(pos.T), *args, flags, b, eta, vel, omg)
+            close = rigid_body_kernel(np.ascontiguousarray(pos.T), *args, flags, b, eta, vel, omg)
         V, W = vel.T.copy(), omg.T.copy()
-        self._add_one_body(pos, f, t, modes, V, W)
+        self._add_one_body(pos, f, t, modes, V, W, close=close)
         return V, W
 
-    def _add_one_body(self, pos, f, t, modes, V, W) -> None:
+    def _add_one_body(self, pos, f, t, modes, V, W, close=None) -> None:
         """Add in place the one-body terms ``mu_T F``, ``mu_R T``, ``V^A``, ``Omega^A`` and the overlap form of
-        pairs closer than 2b to pair sums ``V``, ``W`` (N, 3) (also used by :class:`particles.Wall`)."""
+        pairs closer than 2b to pair sums ``V``, ``W`` (N, 3) (also used by :class:`particles.Wall`). ``close``:
+        False when the pair kernel found no pair closer than 2b (then no neighbour search), None: unknown."""
         if f is not None:
             V += self.mu_t * f
         if t is not None:
@@ -197,7 +199,7 @@ class Unbounded(Geometry, name="unbounded"):
         if modes is not None:
             V += modes.active_velocity()
             W += modes.active_angular_velocity(self.radius)
-        if (f is not None or t is not None) and pos.shape[0] > 1:
+        if (f is not None or t is not None) and pos.shape[0] > 1 and close is not False:
             self._overlap_correction(pos, f, t, V, W)
 
     def apply_mobility(self, positions, forces=None, torques=None) -> tuple[np.ndarray, np.ndarray]:
@@ -513,6 +515,9 @@ def precompile(walls: bool = True) -> float:
     The first call of :meth:`Unbounded.rigid_body_motion`, :meth:`Unbounded.flow` or
     :meth:`particles.Wall.rigid_body_motion` in a process pays this cost otherwise (on an empty cache a few
     seconds for the unbounded kernels and about 15 s for the wall's; well under one second with a warm cache).
+    The pair sums of :meth:`Unbounded.rigid_body_motion` compile once per combination of terms a call has
+    (:func:`particles._unbounded_kernels._pair_rows`): this compiles the one with every term and the one with
+    forces and torques (:meth:`Unbounded.apply_mobility`, the Brownian noise); others compile when first used.
     """
     import time
 
@@ -521,6 +526,7 @@ def precompile(walls: bool = True) -> float:
     pos = np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]])
     modes = SlipModes.uniaxial(np.array([[0, 0, 1.0], [0, 1.0, 0]]), V2s=1.0, V3t=1.0, V3a=1.0, V3s=1.0, V4a=1.0)
     fluid.rigid_body_motion(pos, forces=np.ones((2, 3)), torques=np.ones((2, 3)), modes=modes)
+    fluid.apply_mobility(pos, forces=np.ones((2, 3)), torques=np.ones((2, 3)))
     fluid.flow(np.array([[0.0, 0.0, 5.0]]), pos, forces=np.ones((2, 3)), modes=modes)
     if walls:
         from .plane import Wall

@@ -59,13 +59,18 @@ def _positive_int(value, name: str) -> int:
     return int(value)
 
 
-def _square_matrix(M, name: str = "M") -> np.ndarray:
+def _square_matrix_shape(M, name: str = "M") -> np.ndarray:
     try:
         a = np.asarray(M, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a numeric square matrix (n, n)") from None
     if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
         raise ValueError(f"{name} must be a non-empty square matrix (n, n), got shape {a.shape}")
+    return a
+
+
+def _square_matrix(M, name: str = "M") -> np.ndarray:
+    a = _square_matrix_shape(M, name)
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite")
     return a
@@ -77,6 +82,35 @@ def _symmetric_matrix(M, name: str = "M") -> np.ndarray:
     asym = np.abs(a - a.T).max()
     if asym > _SYMMETRY_RTOL * scale:
         raise ValueError(f"{name} must be symmetric; max |{name} - {name}^T| = {asym:.3g} (max |{name}| = {scale:.3g})")
+    return a
+
+
+def _checked_spd_candidate(M, name: str = "M") -> np.ndarray:
+    """``M`` as a float64 square matrix, checked finite and symmetric in two matrix-vector products.
+
+    The full checks of :func:`_symmetric_matrix` (``isfinite`` and ``|M - M^T|`` over every entry, with
+    temporaries and a transposed pass) cost about half a factorisation of a large mobility (measured 1.6x
+    ``scipy.linalg.cholesky``). Here ``M v`` and ``M^T v`` for one random ``v`` (two passes over ``M``,
+    no temporary) decide both: every entry of ``M`` enters both products, so a NaN or inf anywhere makes them
+    non-finite (then the exact ``isfinite`` check names it), and ``|(M - M^T) v|`` is zero to rounding only
+    for a symmetric ``M`` (a random ``v`` is almost surely in no null space of ``M - M^T``). Accepted:
+    ``max |(M - M^T) v| <= _SYMMETRY_RTOL sqrt(n) max|diag M| max|v|`` (rounding of the two products is
+    ``~eps sqrt(n)`` of that); the Cholesky factorisation itself then rejects what is not positive definite.
+    """
+    a = _square_matrix_shape(M, name)
+    n = a.shape[0]
+    v = np.random.default_rng(0x5EED).standard_normal(n)
+    mv = a @ v
+    mtv = v @ a
+    if not (np.all(np.isfinite(mv)) and np.all(np.isfinite(mtv))):
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} must be finite")
+    scale = max(float(np.abs(np.diagonal(a)).max()), float(np.abs(a[0]).max()))
+    asym = float(np.abs(mv - mtv).max())
+    limit = _SYMMETRY_RTOL * np.sqrt(n) * scale * float(np.abs(v).max())
+    if not asym <= limit:
+        raise ValueError(f"{name} must be symmetric; max |({name} - {name}^T) v| = {asym:.3g} for a random "
+                         f"standard normal v, above {limit:.3g} (max |diag {name}| = {scale:.3g})")
     return a
 
 
@@ -125,13 +159,19 @@ def cholesky_factor(M) -> CholeskyFactor:
         CholeskyFactor: holds the lower-triangular ``L`` (n, n).
 
     Raises:
-        ValueError: ``M`` not square, not finite, not symmetric, or not positive definite.
+        ValueError: ``M`` not square, not finite, not symmetric (checked through ``M v = M^T v`` for a random
+            ``v``, :func:`_checked_spd_candidate`), or not positive definite.
     """
-    a = _symmetric_matrix(M, "M")
+    a = _checked_spd_candidate(M, "M")
+    # M is symmetric: its C-ordered memory is the Fortran-ordered M^T = M, so LAPACK gets it without the
+    # transposing copy that a C-ordered array costs (one plain copy; M itself is not overwritten), and the
+    # upper factor U of that Fortran array, M = U^T U, read back C-ordered is the lower L = U^T
+    src = a.T if a.flags.c_contiguous else a
     try:
-        low = scipy.linalg.cholesky(a, lower=True, check_finite=False)
+        up = scipy.linalg.cholesky(src, lower=False, check_finite=False, overwrite_a=False)
     except np.linalg.LinAlgError as exc:
         raise ValueError(f"M must be positive definite; Cholesky factorisation failed ({exc})") from None
+    low = up.T if a.flags.c_contiguous else up.T.copy()
     return CholeskyFactor(lower=low)
 
 

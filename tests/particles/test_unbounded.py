@@ -180,3 +180,112 @@ def test_bad_configuration():
         pos_big = np.random.default_rng(0).uniform(size=(300, 3))
         pos_big[7] = pos_big[123]
         FLUID.mobility_matrix(pos_big)
+
+
+# --------------------------------------------------------------------------- the specialised pair kernels
+TERMS = ("F", "T", "2s", "3t", "3a", "3s", "4a")
+COMBOS_FAST = [(t,) for t in TERMS] + [("F", "T"), TERMS]
+
+
+def _reference_parts(pos, F, T, modes):
+    """Pair sums (V, Omega) of each term from the dense numpy operators (one-body terms removed)."""
+    n = len(pos)
+    parts = {}
+    mob = FLUID.mobility_matrix(pos)
+    mob[np.arange(6 * n), np.arange(6 * n)] = 0.0  # the one-body mu_T, mu_R
+    z = np.zeros((n, 3))
+    parts["F"] = mob @ np.concatenate([F.ravel(), z.ravel()])
+    parts["T"] = mob @ np.concatenate([z.ravel(), T.ravel()])
+    for mode in TERMS[2:]:
+        parts[mode] = FLUID.propulsion_matrix(pos, mode) @ modes.compact(mode).ravel()
+    return parts
+
+
+def _kernel_sums(pos, F, T, modes, combo, threads=None):
+    from particles._unbounded_kernels import rigid_body_kernel
+
+    n = len(pos)
+    args, _ = FLUID._kernel_args(F, T, modes)
+    flags = np.array([int(t in combo) for t in TERMS])
+    vel, omg = np.zeros((3, n)), np.zeros((3, n))
+    rigid_body_kernel(np.ascontiguousarray(pos.T), *args, flags, B, ETA, vel, omg, threads=threads)
+    return np.concatenate([vel.T.ravel(), omg.T.ravel()])
+
+
+def _general_sums(pos, F, T, modes, combo):
+    from particles._unbounded_kernels import rigid_body_serial
+
+    n = len(pos)
+    args, _ = FLUID._kernel_args(F, T, modes)
+    flags = np.array([int(t in combo) for t in TERMS])
+    vel, omg = np.zeros((3, n)), np.zeros((3, n))
+    rigid_body_serial(np.ascontiguousarray(pos.T), *args, flags, B, ETA, vel, omg)
+    return np.concatenate([vel.T.ravel(), omg.T.ravel()])
+
+
+def _check_combos(combos, rng):
+    from particles import configurations
+
+    pos = configurations.jittered_lattice(60, 0.08, radius=B, rng=rng)  # non-overlapping: no overlap form
+    _, F, T, modes = _config(rng, 60, 1.0)
+    parts = _reference_parts(pos, F, T, modes)
+    for combo in combos:
+        ref = sum(parts[t] for t in combo)
+        got = _kernel_sums(pos, F, T, modes, combo)
+        scale = np.abs(ref).max()
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * scale, err_msg=str(combo))
+        np.testing.assert_allclose(got, _general_sums(pos, F, T, modes, combo), rtol=0, atol=1e-13 * scale,
+                                   err_msg=str(combo))
+
+
+def test_specialised_pair_kernels_equal_numpy_and_general_kernel(rng):
+    """Each term alone, forces + torques, and all terms: the kernel compiled for that combination (terms not
+    present are not compiled in) equals the dense numpy operators and the run-time-flag kernel to 1e-13."""
+    _check_combos(COMBOS_FAST, rng)
+
+
+@pytest.mark.slow
+def test_every_specialised_pair_kernel_equals_numpy(rng):
+    """All 127 combinations of terms that rigid_body_motion can compile."""
+    import itertools
+
+    combos = [c for k in range(1, 8) for c in itertools.combinations(TERMS, k)]
+    _check_combos(combos, rng)
+
+
+def test_pair_kernel_threads_give_the_same_bits(rng):
+    """Receivers are split among threads, every receiver's sums are the same loop: same bits for any count."""
+    pos, F, T, modes = _config(rng, 700, 60.0)  # 490 000 pairs: above the one-thread limit
+    one = _kernel_sums(pos, F, T, modes, TERMS, threads=1)
+    for threads in (2, 3):
+        np.testing.assert_array_equal(_kernel_sums(pos, F, T, modes, TERMS, threads=threads), one)
+
+
+def test_pair_kernel_self_pair_and_coincident_sources_drop_out(rng):
+    """The self pair (r = 0) contributes nothing in the branch-free loop: one sphere gives zero pair sums, and
+    two spheres' sums do not depend on the other sources' blocks (a block boundary inside the pair loop)."""
+    from particles import _unbounded_kernels as K
+
+    pos, F, T, modes = _config(rng, 1, 5.0)
+    np.testing.assert_array_equal(_kernel_sums(pos, F, T, modes, TERMS), 0.0)
+    n = K.PAIR_BLOCK + 5  # two source blocks
+    pos, F, T, modes = _config(rng, n, 200.0)
+    ref = _general_sums(pos, F, T, modes, TERMS)
+    got = _kernel_sums(pos, F, T, modes, TERMS)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+
+
+def test_pair_kernel_reports_pairs_closer_than_contact():
+    """rigid_body_kernel says whether a pair is closer than 2b: rigid_body_motion then skips the neighbour
+    search of the overlap form when none is (and the result equals the one with the search)."""
+    from particles._unbounded_kernels import rigid_body_kernel
+
+    F = np.ones((2, 3))
+    for gap, close in ((1 - 1e-9, True), (1 + 1e-9, False)):
+        pos = np.array([[0.0, 0.0, 0.0], [2 * B * gap, 0.0, 0.0]])
+        args, flags = FLUID._kernel_args(F, None, None)
+        vel, omg = np.zeros((3, 2)), np.zeros((3, 2))
+        assert rigid_body_kernel(np.ascontiguousarray(pos.T), *args, flags, B, ETA, vel, omg) is close
+        V, Wv = FLUID.rigid_body_motion(pos, forces=F)
+        ref = FLUID.mobility_matrix(pos)[:6, :6] @ F.ravel()
+        np.testing.assert_allclose(V.ravel(), ref, rtol=1e-13)

@@ -256,3 +256,45 @@ def test_make_noise_kinds_and_parameters():
     b = make_noise("cholesky", kT=1.0, dt=1.0, rng=5)(M)
     np.testing.assert_array_equal(a, b)
     np.testing.assert_allclose(a, np.sqrt(2.0) * np.sqrt([1.0, 2.0, 3.0]) * np.random.default_rng(5).standard_normal(3))
+
+
+# --------------------------------------------------------------------------- the factorisation and its checks
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_cholesky_factor_equals_scipy_and_leaves_M_untouched(order, rng):
+    import scipy.linalg
+
+    M = np.asarray(FLUID.mobility_matrix(random_sequential(60, 0.1, rng)), order=order)
+    keep = M.copy()
+    f = cholesky_factor(M)
+    ref = scipy.linalg.cholesky(np.ascontiguousarray(M), lower=True)
+    np.testing.assert_allclose(f.lower, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+    np.testing.assert_array_equal(np.triu(f.lower, 1), 0.0)
+    np.testing.assert_allclose(f.lower @ f.lower.T, M, rtol=0, atol=1e-13 * np.abs(M).max())
+    np.testing.assert_array_equal(M, keep)  # the input is copied, not factored in place
+    xi = rng.standard_normal((M.shape[0], 3))
+    np.testing.assert_allclose(cholesky_noise(M, xi), ref @ xi, rtol=0, atol=1e-12)
+
+
+def test_cholesky_factor_rejects_bad_matrices_anywhere(rng):
+    """The checks are two matrix-vector products: an asymmetry, a NaN or an inf in either triangle (the upper
+    one is not read by the factorisation) is still caught, with the message naming the problem."""
+    M = FLUID.mobility_matrix(random_sequential(40, 0.1, rng))
+    n = M.shape[0]
+    for i, j in ((0, n - 1), (n - 1, 0), (n // 2, n // 3), (n // 3, n // 2)):
+        for delta in (1e-3, 1e-7 * np.abs(M).max()):
+            bad = M.copy()
+            bad[i, j] += delta
+            with pytest.raises(ValueError, match="M must be symmetric"):
+                cholesky_factor(bad)
+        for value in (np.nan, np.inf, -np.inf):
+            bad = M.copy()
+            bad[i, j] = value
+            with pytest.raises(ValueError, match="M must be finite"):
+                cholesky_factor(bad)
+    bad = M.copy()
+    bad[3, 3] = -1.0  # symmetric, not positive definite
+    with pytest.raises(ValueError, match="M must be positive definite"):
+        cholesky_factor(bad)
+    rounding = M.copy()
+    rounding[0, 1] *= 1 + 4e-16  # asymmetric in the last bit: a mobility assembled in floating point
+    cholesky_factor(rounding)
