@@ -33,12 +33,8 @@ import numpy as np
 import pde
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from numba import prange
-from numba.extending import overload
-
-from particles._jit import jit
-
 from ..numerics import solvers
+from ..numerics._abp2d_kernel import check_state, kernel_args, planes_for, rate, rate_kernel
 from ..numerics.fv import flux_matrix
 from .base import Model
 
@@ -63,82 +59,6 @@ def _to_faces(field, axis, periodic):
     out[0] = edge if periodic else f[0]
     out[-1] = edge if periodic else f[-1]
     return np.ascontiguousarray(np.moveaxis(out, 0, axis))
-
-
-@jit(inline="always")
-def _flux(u, cl, cr, d, h, central):
-    """Face flux ``u c_face - D (c_R - c_L)/h`` (branch-free upwinding)."""
-    if central:
-        a = 0.5 * u * (cl + cr)
-    else:
-        a = max(u, 0.0) * cl + min(u, 0.0) * cr
-    return a - d * (cr - cl) / h
-
-
-def _cell_part(b, i, j):
-    """The theta-independent part of a pair field at (i, j): ``b[i, j]`` (2D), 0 for a theta-resolved (3D) one."""
-
-
-def _theta_part(b, i, j, k):
-    """The theta-resolved part of a pair field: 0 for a 2D one, ``b[i, j, k]`` for a 3D one."""
-
-
-@overload(_cell_part, inline="always")
-def _cell_part_impl(b, i, j):
-    if b.ndim == 2:
-        return lambda b, i, j: b[i, j]
-    return lambda b, i, j: 0.0
-
-
-@overload(_theta_part, inline="always")
-def _theta_part_impl(b, i, j, k):
-    if b.ndim == 2:
-        return lambda b, i, j, k: 0.0
-    return lambda b, i, j, k: b[i, j, k]
-
-
-@jit(parallel=True)  # default flags: the same bits compiled fresh or cached (resume == uninterrupted)
-def _rhs_kernel(c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out):
-    """Net face fluxes per cell, each y and theta face flux evaluated once (carried along j and k).
-
-    Face velocities: x faces ``sx[i, j] ex[k] + ax[i, j] + bx`` (``ax`` (nx+1, ny) = mu_T F_x at the face,
-    ``ex`` = v0 cos theta_k, ``sx`` a speed factor (nx+1, ny) and ``bx`` a pair velocity, ``bx[i, j]``
-    (nx+1, ny) or, for orientation-resolved closures, ``bx[i, j, k]`` (nx+1, ny, nt)), y faces
-    ``sy[i, j] ey[k] + ay[i, j] + by`` (``ay`` (nx, ny+1), by likewise), theta faces ``ut[i, j, k] + bw`` (``ut``
-    (nx, ny, nt+1)) (``bw[i, j]`` or
-    ``bw[i, j, k]`` at the low theta face of cell k). The two layouts compile to two specialisations (the 2D one
-    keeps the pair fields out of the inner loop). Walls: factor 0 on the boundary faces; periodic: wrap."""
-    nx, ny, nt = c.shape
-    for i in prange(nx):
-        il = i - 1 if i > 0 else nx - 1
-        ir = i + 1 if i < nx - 1 else 0
-        wl = 1.0 if (i > 0 or px) else 0.0
-        wr = 1.0 if (i < nx - 1 or px) else 0.0
-        ylow = np.empty(nt)  # y flux through the low face of cell (i, j, k)
-        j0 = ny - 1
-        v0 = 1.0 if py else 0.0
-        for k in range(nt):
-            u = sy[i, 0] * ey[k] + ay[i, 0] + _cell_part(by, i, 0) + _theta_part(by, i, 0, k)
-            ylow[k] = v0 * _flux(u, c[i, j0, k], c[i, 0, k], dt_, hy, central)
-        for j in range(ny):
-            jr = j + 1 if j < ny - 1 else 0
-            vr = 1.0 if (j < ny - 1 or py) else 0.0
-            sxl, sxr = sx[i, j], sx[i + 1, j]
-            uxl, uxr = ax[i, j] + _cell_part(bx, i, j), ax[i + 1, j] + _cell_part(bx, i + 1, j)
-            syr, uyr = sy[i, j + 1], ay[i, j + 1] + _cell_part(by, i, j + 1)
-            w = _cell_part(bw, i, j)
-            tlow = _flux(ut[i, j, 0] + w + _theta_part(bw, i, j, 0), c[i, j, nt - 1], c[i, j, 0], dr_, ht, central)
-            for k in range(nt):
-                kr = k + 1 if k < nt - 1 else 0
-                ci = c[i, j, k]
-                fxr = wr * _flux(sxr * ex[k] + uxr + _theta_part(bx, i + 1, j, k), ci, c[ir, j, k], dt_, hx, central)
-                fxl = wl * _flux(sxl * ex[k] + uxl + _theta_part(bx, i, j, k), c[il, j, k], ci, dt_, hx, central)
-                fyr = vr * _flux(syr * ey[k] + uyr + _theta_part(by, i, j + 1, k), ci, c[i, jr, k], dt_, hy, central)
-                ftr = _flux(ut[i, j, k + 1] + w + _theta_part(bw, i, j, kr), ci, c[i, j, kr], dr_, ht, central)
-                out[i, j, k] = -(fxr - fxl) / hx - (fyr - ylow[k]) / hy - (ftr - tlow) / ht
-                ylow[k] = fyr
-                tlow = ftr
-
 
 
 def _in_plane_nematic(pxx: float, pxy: float) -> np.ndarray:
@@ -463,18 +383,28 @@ class ABP2D(Model, name="abp2d"):
         return field
 
     # ------------------------------------------------------------------ py-pde interface
-    def _kernel_rhs(self, grid, faces):
-        """``rhs(data, t)`` calling the fused kernel with the face data ``faces`` (compiled by py-pde's numba
-        backend when there is no closure)."""
-        _, (hx, hy, ht), (px, py), _ = self._data(grid)
-        ax, ay, ex, ey, ut = faces
-        dt_, dr_ = self.D_t, self.D_r
-        central = self.scheme == "central"
-        sx, sy, bx, by, bw = self.pair_fields(None, grid)
+    def _kernel_rhs(self, grid, faces, compiled: bool):
+        """``rhs(data, t)`` of the fused kernel (:mod:`smolu.numerics._abp2d_kernel`) with the face data ``faces``:
+        ``compiled`` for py-pde's numba backend (it compiles the closure; numba's threads), else a Python function
+        (the planes shared by threads; the parallel wrapper is then never compiled)."""
+        _, h, periodic, _ = self._data(grid)
+        args = kernel_args(grid.shape, *faces, *self.pair_fields(None, grid), self.D_t, self.D_r, h, periodic,
+                           self.scheme == "central")
+        shape = tuple(grid.shape)
+        if not compiled:
+            def rhs_threads(data, t=0.0):
+                data = check_state(data, shape)
+                return rate(data, args, np.empty_like(data))
+
+            return rhs_threads
+        planes = planes_for(args)
+        (ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, _) = args
 
         def rhs(data, t=0.0):  # compiled into py-pde's steppers
+            if data.shape != shape:  # the kernel does not check its indices
+                raise ValueError("data must have the shape of the grid")
             out = np.empty_like(data)
-            _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
+            rate_kernel(planes, data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, out)
             return out
 
         return rhs
@@ -486,7 +416,7 @@ class ABP2D(Model, name="abp2d"):
         if self.closure is not None:
             raise ValueError("ABP2D with a closure has no compiled rate (its pair fields come from FFT "
                              "convolutions): use evolve()")
-        return self._kernel_rhs(grid, self._data(grid)[3])
+        return self._kernel_rhs(grid, self._data(grid)[3], compiled=True)
 
     def _rate(self, grid, t):
         """``rhs(data, t)``: the fused kernel with the face data (at t for time-dependent fields) and, with a
@@ -496,17 +426,17 @@ class ABP2D(Model, name="abp2d"):
                                "grid (the fluxes between subgrids would be lost); see docs/scaling.md")
         _, (hx, hy, ht), (px, py), parts = self._data(grid)
         if self.closure is None and not self.time_dependent:
-            return self._kernel_rhs(grid, parts)
-        dt_, dr_ = self.D_t, self.D_r
+            return self._kernel_rhs(grid, parts, compiled=False)
         central = self.scheme == "central"
         pair_fields, faces = self.pair_fields, self._faces
 
         def rhs_python(data, t=0.0):  # Python: the pair fields come from FFT convolutions, fields from t
-            ax, ay, ex, ey, ut = faces(grid, t)[1]
+            data = check_state(data, grid.shape)
             out = np.empty_like(data)
-            sx, sy, bx, by, bw = pair_fields(data if self.closure is not None else None, grid, t)
-            _rhs_kernel(data, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, central, out)
-            return out
+            args = kernel_args(grid.shape, *faces(grid, t)[1],
+                               *pair_fields(data if self.closure is not None else None, grid, t), self.D_t, self.D_r,
+                               (hx, hy, ht), (px, py), central)
+            return rate(data, args, out)
 
         return rhs_python
 

@@ -1,0 +1,228 @@
+"""Fused finite-volume right-hand side of the 2D ABP Smoluchowski equation (:mod:`smolu.models.abp2d`).
+
+The work is a serial, GIL-free kernel over a range of x planes, one per scheme (upwind or central) and pair-field
+layout (independent of theta or orientation-resolved), each compiled only when a model uses it and cached (a first
+call compiles one small serial function: no parfor). The pair fields always arrive as 3D arrays whose last axis is
+1 or ntheta; the theta velocities as (nx, ny, nt+1) or, when they do not depend on the position (no torque, a
+uniform one), (1, 1, nt+1), so that they do not add a state-sized read. Walls and periodic wraps are handled per
+plane and per row, outside the loop over theta, which reads contiguous theta cells only and vectorises (the low y
+flux carried in a row buffer, the theta flux in a register, the wrap of the last theta cell after the loop).
+
+Two entries: :func:`rate` (from Python: the planes split over ``numba.get_num_threads()`` threads, one of them
+the caller's) and :func:`rate_kernel` (a ``prange`` over planes, for py-pde's compiled steppers, compiled only
+when one of them is built). Each cell is computed by the same code whatever the split.
+
+The arithmetic is that of the kernel before issue 17, operation for operation (face flux ``u c_face -
+(d (c_R - c_L)) / h``, the divergence ``-(dF_x)/h_x - (dF_y)/h_y - (dF_theta)/h_theta``, divisions by h as
+products with 1/h as the reciprocal-approximation flag of :data:`particles._jit.REPRODUCIBLE_FASTMATH` already
+compiled them): same bits for finite data; no reassociation or contraction, so the same bits with any thread
+count and compiled fresh or loaded from the cache. Upwinding selects the upwind cell (``u c_L`` if ``u > 0``
+else ``u c_R``) instead of ``max(u, 0) c_L + min(u, 0) c_R``: equal for finite values (the dropped term is a
+zero). Wall faces get zero velocity and diffusivity (zero flux) instead of a factor 0 on the flux.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import prange
+
+from particles._jit import jit
+from particles._threads import run_chunks
+
+__all__ = ["rate", "planes_for", "rate_kernel", "kernel_args", "check_state", "compress_theta_velocity"]
+
+
+@jit
+def _upwind(u, cl, cr, d, rh):
+    return u * (cl if u > 0.0 else cr) - d * (cr - cl) * rh
+
+
+@jit
+def _central(u, cl, cr, d, rh):
+    return 0.5 * u * (cl + cr) - d * (cr - cl) * rh
+
+
+@jit
+def _flux(central, u, cl, cr, d, rh):
+    return _central(u, cl, cr, d, rh) if central else _upwind(u, cl, cr, d, rh)
+
+
+@jit
+def _cell(central, ci, cxl, cxr, cyr, ctr, uxl, uxr, uyr, utr, dxl, dxr, dyr, dr, rhx, rhy, rht, fyl, ftl):
+    """Rate of one cell from its four new face fluxes and the carried low y and theta fluxes; returns (rate, high
+    y flux, high theta flux)."""
+    if central:
+        fxr = _central(uxr, ci, cxr, dxr, rhx)
+        fxl = _central(uxl, cxl, ci, dxl, rhx)
+        fyr = _central(uyr, ci, cyr, dyr, rhy)
+        ftr = _central(utr, ci, ctr, dr, rht)
+    else:
+        fxr = _upwind(uxr, ci, cxr, dxr, rhx)
+        fxl = _upwind(uxl, cxl, ci, dxl, rhx)
+        fyr = _upwind(uyr, ci, cyr, dyr, rhy)
+        ftr = _upwind(utr, ci, ctr, dr, rht)
+    return -(fxr - fxl) * rhx - (fyr - fyl) * rhy - (ftr - ftl) * rht, fyr, ftr
+
+
+def _make_planes(CENTRAL: bool, RESOLVED: bool):
+    """The serial kernel of one scheme (``CENTRAL``) and pair-field layout (``RESOLVED``: orientation-resolved, the
+    pair fields' theta axis has length nt; else 1); both are compile-time constants (numba prunes the other
+    branches), so each use compiles only its own loop, lazily, and caches it (the cache index keys on them)."""
+
+    def planes(i_lo, i_hi, c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, out):
+        nx, ny, nt = c.shape
+        rhx, rhy, rht = 1.0 / hx, 1.0 / hy, 1.0 / ht
+        for i in range(i_lo, i_hi):
+            il = i - 1 if i > 0 else nx - 1
+            ir = i + 1 if i < nx - 1 else 0
+            wl = 1.0 if (i > 0 or px) else 0.0  # 0: wall face (zero velocity and diffusivity: zero flux)
+            wr = 1.0 if (i < nx - 1 or px) else 0.0
+            dxl, dxr = wl * dt_, wr * dt_
+            iu = i if ut.shape[0] > 1 else 0
+            ylow = np.empty(nt)  # y flux through the low face of the current row, carried along j
+            wy = 1.0 if py else 0.0
+            for k in range(nt):
+                if RESOLVED:
+                    u = wy * sy[i, 0] * ey[k] + wy * ay[i, 0] + wy * by[i, 0, k]
+                else:
+                    u = wy * sy[i, 0] * ey[k] + wy * ay[i, 0] + wy * by[i, 0, 0]  # (the old kernel's order)
+                ylow[k] = _flux(CENTRAL, u, c[i, ny - 1, k], c[i, 0, k], wy * dt_, rhy)
+            for j in range(ny):
+                jr = j + 1 if j < ny - 1 else 0
+                wy = 1.0 if (j < ny - 1 or py) else 0.0
+                dyr = wy * dt_
+                ju = j if ut.shape[1] > 1 else 0
+                sxl, sxr, syr = wl * sx[i, j], wr * sx[i + 1, j], wy * sy[i, j + 1]
+                if RESOLVED:
+                    axl, axr, ayr, w = wl * ax[i, j], wr * ax[i + 1, j], wy * ay[i, j + 1], 0.0
+                    tlow = _flux(CENTRAL, ut[iu, ju, 0] + w + bw[i, j, 0], c[i, j, nt - 1], c[i, j, 0], dr_, rht)
+                else:
+                    axl, axr = wl * (ax[i, j] + bx[i, j, 0]), wr * (ax[i + 1, j] + bx[i + 1, j, 0])
+                    ayr, w = wy * (ay[i, j + 1] + by[i, j + 1, 0]), bw[i, j, 0]
+                    tlow = _flux(CENTRAL, ut[iu, ju, 0] + w, c[i, j, nt - 1], c[i, j, 0], dr_, rht)
+                # cells 0 .. nt-1; the high theta neighbour of the last one wraps to 0: it runs after the loop, so
+                # that the loop reads contiguous theta cells only (and vectorises)
+                for k in range(nt - 1):
+                    kr = k + 1
+                    if RESOLVED:
+                        uxl = sxl * ex[k] + axl + wl * bx[i, j, k]
+                        uxr = sxr * ex[k] + axr + wr * bx[i + 1, j, k]
+                        uyr = syr * ey[k] + ayr + wy * by[i, j + 1, k]
+                        utr = ut[iu, ju, kr] + w + bw[i, j, kr]
+                    else:
+                        uxl, uxr, uyr = sxl * ex[k] + axl, sxr * ex[k] + axr, syr * ey[k] + ayr
+                        utr = ut[iu, ju, kr] + w
+                    out[i, j, k], ylow[k], tlow = _cell(CENTRAL, c[i, j, k], c[il, j, k], c[ir, j, k], c[i, jr, k],
+                                                        c[i, j, kr], uxl, uxr, uyr, utr, dxl, dxr, dyr, dr_, rhx, rhy,
+                                                        rht, ylow[k], tlow)
+                k = nt - 1
+                if RESOLVED:
+                    uxl = sxl * ex[k] + axl + wl * bx[i, j, k]
+                    uxr = sxr * ex[k] + axr + wr * bx[i + 1, j, k]
+                    uyr = syr * ey[k] + ayr + wy * by[i, j + 1, k]
+                    utr = ut[iu, ju, nt] + w + bw[i, j, 0]
+                else:
+                    uxl, uxr, uyr = sxl * ex[k] + axl, sxr * ex[k] + axr, syr * ey[k] + ayr
+                    utr = ut[iu, ju, nt] + w
+                out[i, j, k], ylow[k], tlow = _cell(CENTRAL, c[i, j, k], c[il, j, k], c[ir, j, k], c[i, jr, k],
+                                                    c[i, j, 0], uxl, uxr, uyr, utr, dxl, dxr, dyr, dr_, rhx, rhy, rht,
+                                                    ylow[k], tlow)
+
+    planes.__qualname__ = planes.__name__ = f"rate_planes_{'central' if CENTRAL else 'upwind'}" + (
+        "_resolved" if RESOLVED else "")
+    disp = jit(planes)
+    try:  # a stable uuid: rate_kernel, which receives it as an argument, then hits the cache in a new process
+        disp._set_uuid(f"{__name__}.{planes.__qualname__}")  # (see particles._jit.kernel)
+    except (AttributeError, AssertionError):  # another numba: a cold cache per process, still correct
+        pass
+    return disp
+
+
+_PLANES = {(central, resolved): _make_planes(central, resolved) for central in (False, True)
+           for resolved in (False, True)}
+
+
+@jit(parallel=True)
+def rate_kernel(planes, c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, out):
+    """``out = L c`` on numba's threads, one x plane per task, with the serial kernel ``planes``
+    (:func:`planes_for`): the form py-pde's compiled steppers call (compiled only when one of them is built, for
+    the one kernel it uses)."""
+    for i in prange(c.shape[0]):
+        lo = np.int64(i)  # the parfor index is unsigned: one int64 specialisation of the planes
+        planes(lo, lo + 1, c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, out)
+
+
+def planes_for(args):
+    """The serial kernel (``planes(i_lo, i_hi, c, *args[:-1], out)``) of the arguments ``args`` of
+    :func:`kernel_args`: its scheme and pair-field layout."""
+    return _PLANES[bool(args[-1]), args[9].shape[2] > 1]
+
+
+def rate(c, args, out):
+    """``out = L c`` from Python: the x planes split into ``numba.get_num_threads()`` slabs, the caller's thread
+    among those that compute them (:func:`particles._threads.run_chunks`: the kernel releases the GIL). Every cell is computed by the
+    same compiled code whatever the split: the same bits with any thread count. ``c`` and ``out``: C-contiguous
+    float64 of the grid's shape (ValueError otherwise: the kernel does not check its indices)."""
+    shape = (args[0].shape[0] - 1, args[0].shape[1], args[2].shape[0])
+    for a in (c, out):
+        if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
+            raise ValueError(f"c and out must be C-contiguous float64 arrays of shape {shape}, got {a.dtype} {a.shape}")
+    planes, args = planes_for(args), args[:-1]
+    run_chunks(c.shape[0], lambda lo, hi: planes(lo, hi, c, *args, out))
+    return out
+
+
+def compress_theta_velocity(ut: np.ndarray) -> np.ndarray:
+    """The theta face velocities (nx, ny, nt+1) as (1, 1, nt+1) when they do not depend on the position (no
+    torque, or a uniform one): the kernel then reads one row instead of a state-sized array."""
+    ut = np.ascontiguousarray(ut, dtype=float)
+    if ut.ndim == 3 and np.all(ut == ut[:1, :1]):
+        return np.ascontiguousarray(ut[:1, :1])
+    return ut
+
+
+def kernel_args(shape, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, d_t, d_r, h, periodic, central) -> tuple:
+    """The arguments of :func:`rate_kernel` after ``c`` (before ``out``), checked against the grid ``shape``
+    (nx, ny, nt) and normalised (C-contiguous float64, pair fields 3D, theta velocities compressed when they do not
+    depend on the position): build them once per grid (or per call where they change) and call
+    ``rate_kernel(c, *args, out)``.
+
+    Face data (:meth:`smolu.models.abp2d.ABP2D._face_velocities`, :meth:`~smolu.models.abp2d.ABP2D.pair_fields`):
+    ``ax`` (nx+1, ny), ``ay`` (nx, ny+1), ``ex``/``ey`` (nt,), ``ut`` (nx, ny, nt+1) or (1, 1, nt+1), ``sx``
+    (nx+1, ny), ``sy`` (nx, ny+1), pair velocities ``bx`` (nx+1, ny[, m]), ``by`` (nx, ny+1[, m]), ``bw`` (nx,
+    ny[, m]) with m = 1 (independent of theta) or nt; ``d_t``, ``d_r`` the diffusivities, ``h = (hx, hy, ht)``,
+    ``periodic = (px, py)`` (theta is always periodic), ``central`` the scheme. ValueError for shapes that do not
+    match: the compiled kernel does not check its indices."""
+    nx, ny, nt = map(int, shape)
+    if min(nx, ny, nt) < 2:
+        raise ValueError(f"the grid needs at least 2 cells along every axis, got {tuple(shape)}")
+    m = np.shape(bw)[2] if np.ndim(bw) == 3 else 1
+    if m not in (1, nt):
+        raise ValueError(f"orientation-resolved pair fields need a theta axis of length {nt}, got {m}")
+    want = (("ax", ax, (nx + 1, ny)), ("ay", ay, (nx, ny + 1)), ("ex", ex, (nt,)), ("ey", ey, (nt,)),
+            ("ut", ut, None), ("sx", sx, (nx + 1, ny)), ("sy", sy, (nx, ny + 1)), ("bx", bx, (nx + 1, ny, m)),
+            ("by", by, (nx, ny + 1, m)), ("bw", bw, (nx, ny, m)))
+    out = []
+    for name, a, want_shape in want:
+        a = np.asarray(a, dtype=float)
+        if name == "ut":
+            if a.shape != (nx, ny, nt + 1) and a.shape != (1, 1, nt + 1):
+                raise ValueError(f"ut must have shape ({nx}, {ny}, {nt + 1}) or (1, 1, {nt + 1}), got {a.shape}")
+            out.append(compress_theta_velocity(a))
+            continue
+        if name in ("bx", "by", "bw") and a.ndim == 2:
+            a = a[:, :, None]
+        if a.shape != want_shape:
+            raise ValueError(f"{name} must have shape {want_shape}, got {a.shape}")
+        out.append(np.ascontiguousarray(a))
+    hx, hy, ht = map(float, h)
+    return (*out, float(d_t), float(d_r), hx, hy, ht, bool(periodic[0]), bool(periodic[1]), bool(central))
+
+
+def check_state(c, shape) -> np.ndarray:
+    """``c`` as a C-contiguous float64 array (a copy only if it is not one); ValueError unless it is a real (float
+    or integer) array of the grid ``shape`` (complex or object data are refused)."""
+    c = np.asarray(c)
+    if c.shape != tuple(shape) or not (np.issubdtype(c.dtype, np.floating) or np.issubdtype(c.dtype, np.integer)):
+        raise ValueError(f"data must be a real array of shape {tuple(shape)}, got {c.dtype} {c.shape}")
+    return np.ascontiguousarray(c, dtype=np.float64)
