@@ -103,23 +103,32 @@ def density(positions, orientations, edges, names=("x", "y", "theta"), plane=(0.
     return (mean.reshape(shape) / vol, np.sqrt(var / m).reshape(shape) / vol)
 
 
-def moments(positions, orientations, centres=None):
+MOMENTS = ("x2", "x4", "r2", "r4", "r_dot_p", "polar", "nematic")
+
+
+def moments(positions, orientations, centres=None, keys=MOMENTS):
     """Per-component and radial moments with standard errors over realizations.
 
     Returns a dict ``name -> (mean, se)`` for ``x2`` (3,), ``x4`` (3,), ``r2``, ``r4``, ``r_dot_p``,
     ``polar`` (<p>, (3,)), ``nematic`` (<p p - I/3>, (3, 3): the orientation tensor of the O(phi) active stress,
-    :func:`particles.stress.dilute_stress`), averaged over the particles of each realization first.
+    :func:`particles.stress.dilute_stress`), averaged over the particles of each realization first; only those
+    named in ``keys`` (a subset of :data:`MOMENTS`) are computed.
     """
+    unknown = set(keys) - set(MOMENTS)
+    if unknown:
+        raise ValueError(f"keys must be names from {MOMENTS}, got {sorted(unknown)}")
     pos = np.asarray(positions, float)
     ori = np.asarray(orientations, float)
     if centres is not None:
         pos = pos - np.asarray(centres, float)
-    r2 = np.einsum("mna,mna->mn", pos, pos)
-    per = {
-        "x2": (pos**2).mean(axis=1), "x4": (pos**4).mean(axis=1), "r2": r2.mean(axis=1), "r4": (r2**2).mean(axis=1),
-        "r_dot_p": np.einsum("mna,mna->mn", pos, ori).mean(axis=1), "polar": ori.mean(axis=1),
-        "nematic": np.einsum("mna,mnb->mab", ori, ori) / ori.shape[1] - np.eye(3) / 3,
+    r2 = np.einsum("mna,mna->mn", pos, pos) if {"r2", "r4"} & set(keys) else None
+    terms = {
+        "x2": lambda: (pos**2).mean(axis=1), "x4": lambda: (pos**4).mean(axis=1), "r2": lambda: r2.mean(axis=1),
+        "r4": lambda: (r2**2).mean(axis=1), "r_dot_p": lambda: np.einsum("mna,mna->mn", pos, ori).mean(axis=1),
+        "polar": lambda: ori.mean(axis=1),
+        "nematic": lambda: np.einsum("mna,mnb->mab", ori, ori) / ori.shape[1] - np.eye(3) / 3,
     }
+    per = {k: terms[k]() for k in MOMENTS if k in keys}
     m = pos.shape[0]
     return {k: (v.mean(axis=0), v.std(axis=0, ddof=1) / np.sqrt(m) if m > 1 else np.full_like(v.mean(0), np.nan))
             for k, v in per.items()}

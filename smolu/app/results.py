@@ -409,7 +409,9 @@ def _ensemble_series_path(folder):
 def _moment_row(positions, orientations, centre):
     from particles.brownian import estimators
 
-    mo = estimators.moments(positions, orientations, centres=centre)
+    # only the moments a row keeps (x2, r4 and the nematic tensor were most of the cost: 0.11-0.14 s per sample of
+    # the flagship's 2e5 realizations)
+    mo = estimators.moments(positions, orientations, centres=centre, keys=("r2", "x4", "r_dot_p", "polar"))
     return {"r2": [float(mo["r2"][0]), float(mo["r2"][1])], "x4": [float(mo["x4"][0][0]), float(mo["x4"][1][0])],
             "r_dot_p": [float(mo["r_dot_p"][0]), float(mo["r_dot_p"][1])],
             "z": [float(positions[..., 2].mean()), float(positions[..., 2].mean(axis=1).std(ddof=1)

@@ -229,3 +229,62 @@ def test_allocating_fallback_equals_the_buffered_path(monkeypatch):
     slow = Convolution(_mixed, (7, 6), (0.7, 0.9))
     assert not slow._buffered
     assert np.abs(slow(s) - want).max() < 1e-13 * np.abs(want).max()
+
+
+@pytest.mark.parametrize("shape, h", [((40, 36), (0.7, 0.9)), ((12, 10, 8), (0.8, 0.6, 0.7))])
+def test_fft_workers_give_the_same_bits(shape, h):
+    """The FFT worker count (``conv.workers``; pocketfft hands whole lines to its threads) does not change a bit of
+    the result, in the buffered 2D path, the allocating path and the periodic one: the benchmark's term with the
+    other worker count computes the same numbers."""
+    s = np.random.default_rng(9).normal(size=(3,) + shape)
+    for periodic in (False, True):
+        kern = (lambda k: rpy_fourier(_as3k(k), B, ETA)) if periodic else _mixed
+        one = Convolution(kern, shape, h, periodic=periodic, workers=1)
+        two = Convolution(kern, shape, h, periodic=periodic, workers=2)
+        assert np.array_equal(one(s), two(s))
+        fill = lambda b: np.copyto(b, s)  # noqa: E731
+        assert np.array_equal(one.convolve_into(fill), two.convolve_into(fill))
+        one.workers = 2  # switched on a built convolution (the benchmark's comparison)
+        assert np.array_equal(one(s), two(s))
+
+
+def _as3k(k):
+    return k if k.shape[-1] == 3 else np.concatenate([k, np.zeros(k.shape[:-1] + (1,))], -1)
+
+
+def _thread_cpu_ticks() -> dict:
+    """CPU clock ticks (user + system) of each thread of this process (Linux /proc)."""
+    import pathlib
+
+    out = {}
+    for task in pathlib.Path("/proc/self/task").iterdir():
+        try:
+            fields = (task / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        out[task.name] = int(fields[11]) + int(fields[12])
+    return out
+
+
+def test_fft_floor_uses_its_workers():
+    """fft_floor(workers=2) runs scipy's transforms on 2 threads: a thread other than the caller's spends CPU time in
+    it, and none does with workers=1 (per-thread CPU time: independent of how busy the machine is)."""
+    import os
+    import pathlib
+    import threading
+
+    if (os.cpu_count() or 1) < 2 or not pathlib.Path("/proc/self/task").is_dir():
+        pytest.skip("needs 2 cores and Linux /proc")
+    me = str(threading.get_native_id())
+
+    def others(workers):
+        before = _thread_cpu_ticks()
+        fft_floor((512, 512), 8, 8, repeat=3, workers=workers)
+        after = _thread_cpu_ticks()
+        return sum(after[t] - before.get(t, 0) for t in after if t != me), after[me] - before[me]
+
+    fft_floor((512, 512), 8, 8, repeat=1, workers=2)  # the thread pool exists before the counts
+    helpers_1, main_1 = others(1)
+    helpers_2, main_2 = others(2)
+    assert helpers_1 <= 0.05 * main_1 + 1
+    assert helpers_2 > 0.3 * main_2
