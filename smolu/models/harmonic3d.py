@@ -57,12 +57,13 @@ import math
 import warnings
 from typing import NamedTuple
 
+import numba
+import numba.extending
 import numpy as np
 import pde
 import scipy.fft as sfft
 import scipy.linalg as sla
 import scipy.sparse as sp
-from numba import prange
 from scipy.special import sph_harm_y
 
 from particles._jit import jit
@@ -268,95 +269,195 @@ def make_state(grid: pde.CartesianGrid, L: int, data=None) -> pde.FieldCollectio
 
 
 # ---------------------------------------------------------------------------------------------- kernel
-@jit(inline="always")
-def _slab(c, i, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out):
-    """One x-slab of :func:`_rhs_parallel`."""
-    n, nx, ny, nz = c.shape
-    im = i - 1 if i > 0 else nx - 1
-    ip = i + 1 if i < nx - 1 else 0
-    acc = np.empty(nz)
-    for j in range(ny):
-        jm = j - 1 if j > 0 else ny - 1
-        jp = j + 1 if j < ny - 1 else 0
-        for r in range(n):
-            for k in range(nz):
-                acc[k] = 0.0
-            for q in range(bcols.shape[1]):
-                s = bcols[r, q]
-                b = bvals[r, q]
-                for k in range(nz):
-                    acc[k] += b * c[s, i, j, k]
-            for q in range(xcols.shape[1]):
-                s = xcols[r, q]
-                a_self = xr[i, r, q] - xl[i + 1, r, q]
-                a_lo = xl[i, r, q]
-                a_hi = -xr[i + 1, r, q]
-                for k in range(nz):
-                    acc[k] += a_self * c[s, i, j, k] + a_lo * c[s, im, j, k] + a_hi * c[s, ip, j, k]
-            for q in range(ycols.shape[1]):
-                s = ycols[r, q]
-                a_self = yr[j, r, q] - yl[j + 1, r, q]
-                a_lo = yl[j, r, q]
-                a_hi = -yr[j + 1, r, q]
-                for k in range(nz):
-                    acc[k] += a_self * c[s, i, j, k] + a_lo * c[s, i, jm, k] + a_hi * c[s, i, jp, k]
-            for q in range(zcols.shape[1]):
-                s = zcols[r, q]
-                zlq = zl[r, q]
-                zrq = zr[r, q]
-                # k = 0 and k = nz - 1 wrap (their wall faces carry zero coefficients)
-                acc[0] += ((zrq[0] - zlq[1]) * c[s, i, j, 0] + zlq[0] * c[s, i, j, nz - 1]
-                           - zrq[1] * c[s, i, j, 1 % nz])
-                for k in range(1, nz - 1):
-                    acc[k] += ((zrq[k] - zlq[k + 1]) * c[s, i, j, k] + zlq[k] * c[s, i, j, k - 1]
-                               - zrq[k + 1] * c[s, i, j, k + 1])
-                if nz > 1:
-                    k = nz - 1
-                    acc[k] += ((zrq[k] - zlq[k + 1]) * c[s, i, j, k] + zlq[k] * c[s, i, j, k - 1]
-                               - zrq[k + 1] * c[s, i, j, 0])
-            for k in range(nz):
-                out[r, i, j, k] = acc[k]
-
-
-@jit(parallel=True)
-def _rhs_parallel(c, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out):
-    """``out = B c - sum_a (Phi_a(f+1) - Phi_a(f))/h_a`` per cell, ``Phi(f) = M^L_f c_(f-1) + M^R_f c_f``.
-
-    The face matrices are pre-divided by h, zero on wall faces (so wrapped neighbours never contribute there),
-    and stored row-wise as (column, value) lists: ``xcols (N, K)``, ``xl, xr (nx+1, N, K)``, likewise y;
-    z as ``zl, zr (N, K, nz+1)`` so that the innermost (contiguous) loop runs along z. Threads over x slabs."""
-    for i in prange(c.shape[1]):
-        _slab(c, i, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out)
+# Structure. Face f of an axis carries ``Phi_f = M^L_f c_(f-1) + M^R_f c_f`` (pre-divided by h, zero on wall
+# faces); each face flux is computed once and the cell gets ``Phi_f - Phi_(f+1)`` (the former kernel applied
+# the three-point stencil ``M^L_i, M^R_i - M^L_(i+1), -M^R_(i+1)`` with the union pattern of all faces padded to
+# its longest row: 1.5 - 3x the multiply-adds). x- and y-faces keep their own sparsity pattern (the exact zeros
+# of the characteristic upwinding dropped face by face: where a force dominates the self-propulsion one side
+# carries only ``A + I``); z-faces, whose matrices vary along the contiguous (vectorised) index, share the union
+# pattern with values stored along z.
+#
+# Memory. The state (N, nx, ny, nz) (py-pde: a view with ghost cells) is read once, slab by slab, into a
+# buffer (N, ny + 1, nz) (the spare line keeps coefficient rows off 4 KB multiples); x-fluxes and the angular
+# part then run over whole planes (1024 doubles at 32^3: their values are constant on the plane), y and z along
+# z-lines, the x-flux plane of face i rolling from slab to slab and the y-flux line from line to line. The rates
+# of a slab are collected in a buffer and written plane by plane: writing them line by line, N stores scattered
+# over N planes, cost 2 - 4 ms of 8 at L = 4 (measured).
+#
+# Bits. All sums run in stored order (REPRODUCIBLE_FASTMATH: no reassociation, no contraction), so the result
+# depends neither on the thread count nor on where a thread's chunk of slabs starts (the first face of a chunk
+# is computed by the same loop as every other).
+@jit
+def _terms(dst, val, col, q0, q1, src, sr, so, m, first):
+    """``dst[:m] (= if first, else +=) sum_{q0 <= q < q1} val[q] src[sr + col[q], so:so + m]``, two terms per pass, in
+    stored order (0 + x is x: a first assignment gives the bits of a zero start). One helper for whole planes
+    (x-fluxes, angular part: so = 0, m = ny nz) and z-lines (y-fluxes: so = j nz, m = nz), with one signature (1-d
+    C dst, the whole 2-d C src buffer with a row offset): every extra jitted helper or specialisation costs about 0.5 s of cold compile (measured)."""
+    q = q0
+    so, m = np.uint64(so), np.uint64(m)  # unsigned: so + k needs no negative-index wrap (measured 1.5x)
+    if first:
+        if q < q1:
+            v0, s0 = val[q], sr + col[q]
+            for k in range(m):
+                dst[k] = v0 * src[s0, so + k]
+            q += 1
+        else:
+            for k in range(m):
+                dst[k] = 0.0
+    while q + 2 <= q1:
+        v0, s0, v1, s1 = val[q], sr + col[q], val[q + 1], sr + col[q + 1]
+        for k in range(m):
+            dst[k] = (dst[k] + v0 * src[s0, so + k]) + v1 * src[s1, so + k]
+        q += 2
+    if q < q1:
+        v0, s0 = val[q], sr + col[q]
+        for k in range(m):
+            dst[k] += v0 * src[s0, so + k]
 
 
 @jit
-def _rhs_serial(c, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out):
-    """:func:`_rhs_parallel` on one thread (small states: no thread start-up, no waiting on a busy core)."""
-    for i in range(c.shape[1]):
-        _slab(c, i, bcols, bvals, xcols, xl, xr, ycols, yl, yr, zcols, zl, zr, out)
+def _z_line(fz, val, col, q0, q1, w, ra, o, nz):
+    """z-fluxes of faces 0..nz of one row on the z-line at ``w[ra + s, o:o + nz]`` (faces 0 and nz from the
+    wrapped cells; their values vanish on walls), ``fz[k] = sum_q vl[q, k] w[s, k-1] + vr[q, k] w[s, k]``."""
+    o, nz, one = np.uint64(o), np.uint64(nz), np.uint64(1)  # unsigned indices: no negative-index wrap
+    for k in range(nz + one):
+        fz[k] = 0.0
+    for q in range(q0, q1):
+        s0 = ra + col[q]
+        fz[0] = (fz[0] + val[0, q, 0] * w[s0, o + nz - one]) + val[1, q, 0] * w[s0, o]
+        for k in range(one, nz):
+            fz[k] = (fz[k] + val[0, q, k] * w[s0, o + k - one]) + val[1, q, k] * w[s0, o + k]
+        fz[nz] = (fz[nz] + val[0, q, nz] * w[s0, o + nz - one]) + val[1, q, nz] * w[s0, o]
+
+
+@jit
+def _chunk(c, i0, i1, bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr, zcol, zval, out):
+    """Slabs ``i0 <= i < i1`` of the right-hand side ``out = B c - sum_a (Phi_a(f+1) - Phi_a(f))/h_a`` per cell,
+    ``Phi(f) = M^L_f c_(f-1) + M^R_f c_f`` (operands from :meth:`ABPHarmonic3D._pack`); ``_chunk(c, 0, nx, ...)``
+    is the serial kernel, :func:`_rhs_parallel` threads it over chunks. Iteration ``i = i0 - 1`` only computes
+    the x-flux of face i0 (by the same loop as every other face). The helpers are called, not inlined: numba's
+    inline="always" there cost atomic reference counts of the array arguments per call (measured: 7 of 13 ms at
+    L = 4). Cold compile: one helper (:func:`_terms`, one signature), all buffers 2-d, the z-line loop and the
+    slab copy written out here (each separate jitted function cost 0.2 - 0.6 s to compile)."""
+    n, nx, ny, nz = c.shape
+    # planes (N, ny + 1, nz) flattened: one spare line keeps the coefficient rows off 4 KB multiples (cache sets)
+    p = (ny + 1) * nz
+    w = np.zeros((2 * n, p))  # slab i in rows sa n .. sa n + n, slab i + 1 in rows sb n ..
+    fx = np.zeros((2 * n, p))  # x-flux of face i in slot sa, of face i + 1 in slot sb
+    bw = np.zeros((n, p))  # angular part of slab i
+    ob = np.zeros((n, p))  # rates of slab i
+    fy = np.zeros((2 * n, nz))  # y-flux of face j in slot so, of face j + 1 in slot sn
+    fz = np.zeros(nz + 1)
+    m = ny * nz
+    nzu = np.uint64(nz)  # unsigned z index: o + k needs no negative-index wrap
+    yes, no, zero = nx > 0, nx < 0, nx - nx  # runtime values: literals would compile each helper again
+    for i in range(i0 - 2, i1):
+        sa = (i - i0 + 2) % 2
+        sb = 1 - sa
+        ra, rb = sa * n, sb * n  # rows of slot sa, sb in w and fx (row offsets, not views: one signature of _terms)
+        ic = (i + 1 + nx) % nx  # copy slab i + 1 into slot sb
+        for s in range(n):
+            for j in range(ny):
+                o = np.uint64(j * nz)
+                for k in range(nzu):
+                    w[rb + s, o + k] = c[s, ic, j, k]
+        if i < i0 - 1:
+            continue
+        for r in range(n):  # x-flux of face i + 1: M^L slab i + M^R slab i + 1
+            _terms(fx[rb + r], xval, xcol, xptr[i + 1, r], xptr[i + 1, r + 1], w, ra, zero, m, yes)
+            _terms(fx[rb + r], xval, xcol, xptr[i + 1, n + r], xptr[i + 1, n + r + 1], w, rb, zero, m, no)
+        if i < i0:
+            continue
+        for r in range(n):
+            _terms(bw[r], bval, bcol, bptr[0, r], bptr[0, r + 1], w, ra, zero, m, yes)
+        for r in range(n):  # y-flux of face 0 (from the wrapped line on a periodic axis; no terms on a wall)
+            _terms(fy[r], yval, ycol, yptr[0, r], yptr[0, r + 1], w, ra, (ny - 1) * nz, nz, yes)
+            _terms(fy[r], yval, ycol, yptr[0, n + r], yptr[0, n + r + 1], w, ra, zero, nz, no)
+        for j in range(ny):
+            jn = (j + 1) % ny  # the next line (wrapped)
+            so = j % 2
+            sn = 1 - so
+            yo, yn = so * n, sn * n
+            for r in range(n):
+                # y-flux of face j + 1: M^L (line j) + M^R (line j + 1)
+                _terms(fy[yn + r], yval, ycol, yptr[j + 1, r], yptr[j + 1, r + 1], w, ra, j * nz, nz, yes)
+                _terms(fy[yn + r], yval, ycol, yptr[j + 1, n + r], yptr[j + 1, n + r + 1], w, ra, jn * nz, nz, no)
+                o = np.uint64(j * nz)
+                _z_line(fz, zval, zcol, zptr[r], zptr[r + 1], w, ra, o, nz)
+                for k in range(nzu):
+                    ob[r, o + k] = bw[r, o + k] + (((fx[ra + r, o + k] - fx[rb + r, o + k])
+                                                    + (fy[yo + r, k] - fy[yn + r, k])) + (fz[k] - fz[k + np.uint64(1)]))
+        for r in range(n):  # the slab's rates, each coefficient plane written as one contiguous block (stores
+            for j in range(ny):  # scattered over the N planes, 4 KB-aliased, cost more than the arithmetic)
+                for k in range(nz):
+                    out[r, i, j, k] = ob[r, j * nz + k]
+
+
+def _rhs_serial(c, bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr, zcol, zval, out):
+    """The serial kernel: :func:`_chunk` over all slabs, called straight from Python (no jitted wrapper: that
+    one re-optimised the linked-in _chunk, about 1 s of cold compile; the Python int 0 types as int64, so the
+    threaded kernel and this share one compiled _chunk)."""
+    _chunk(c, 0, c.shape[1], bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr, zcol, zval, out)
+
+
+@jit(parallel=True)
+def _rhs_parallel(c, bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr, zcol, zval, out, nch):
+    """:func:`_chunk` threaded over ``nch`` contiguous chunks of x-slabs (pass ``numba.get_num_threads()``:
+    calling it in here would keep the kernel out of numba's cache); the bits do not depend on nch. (Python
+    threads over the nogil _chunk would save this wrapper's cold compile, about 4.5 s, but were 10 - 25% slower
+    warm at load 2.4 - 2.7 on the 2 shared cores: measured, not kept.)"""
+    nx = c.shape[1]
+    nch = max(1, min(nx, nch))
+    for t in numba.prange(nch):
+        _chunk(c, (t * nx) // nch, ((t + 1) * nx) // nch, bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval,
+               zptr, zcol, zval, out)
+
+
+@numba.extending.overload(_rhs_serial)
+def _rhs_serial_jitted(c, bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr, zcol, zval, out):
+    def impl(c, bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr, zcol, zval, out):
+        _chunk(c, c.shape[1] * 0, c.shape[1], bptr,  # a literal 0 would compile a second, Literal-typed _chunk
+               bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr, zcol, zval, out)
+
+    return impl
 
 
 _PARALLEL_MIN_SIZE = 1 << 18  # unknowns; below, one thread is as fast (2 shared cores: ~4 ms to wake a busy one)
 
 
 def _rhs_kernel(c, *args):
-    (_rhs_parallel if c.size >= _PARALLEL_MIN_SIZE else _rhs_serial)(c, *args)
+    if c.size >= _PARALLEL_MIN_SIZE:
+        _rhs_parallel(c, *args, numba.get_num_threads())
+    else:
+        _rhs_serial(c, *args)
 
 
-def _ell(mats, tol=0.0):
-    """Row-wise (column, value) packing of a stack of (N, N) matrices sharing one pattern: ``cols (N, K)``,
-    ``vals (F, N, K)``; padding entries have value 0 (column = the row)."""
-    mats = np.asarray(mats, float)
-    mask = np.any(np.abs(mats) > tol, axis=tuple(range(mats.ndim - 2)))
-    n = mask.shape[0]
-    k = max(1, int(mask.sum(axis=1).max()))
-    cols = np.tile(np.arange(n)[:, None], (1, k))
-    vals = np.zeros(mats.shape[:-2] + (n, k))
-    for r in range(n):
-        cs = np.flatnonzero(mask[r])
-        cols[r, :cs.size] = cs
-        vals[..., r, :cs.size] = mats[..., r, cs]
-    return cols.astype(np.int64), vals
+def _csr(mat):
+    """``(ptr (N+1,), cols, vals)`` of the nonzeros of one (N, N) matrix, row by row."""
+    rows, cols = np.nonzero(mat)
+    ptr = np.searchsorted(rows, np.arange(mat.shape[0] + 1)).astype(np.int64)
+    return ptr, cols.astype(np.int64), np.ascontiguousarray(mat[rows, cols], dtype=float)
+
+
+def _face_csr(ml, mr):
+    """Per-face CSR of ``[M^L_f; M^R_f]`` (each ``(F, N, N)``): ``ptr (F, 2N+1)`` into ``cols``, ``vals``."""
+    stack = np.concatenate([ml, mr], axis=1)  # (F, 2N, N)
+    nf, m = stack.shape[:2]
+    mask = stack != 0
+    starts = np.concatenate([[0], np.cumsum(mask.sum(axis=2).ravel())])
+    ptr = np.stack([starts[f * m:f * m + m + 1] for f in range(nf)]).astype(np.int64)
+    cols = np.nonzero(mask)[2].astype(np.int64)
+    return ptr, cols, np.ascontiguousarray(stack[mask], dtype=float)
+
+
+def _line_csr(ml, mr):
+    """Union pattern over the faces of ``M^L``, ``M^R`` (each ``(F, N, N)``): ``ptr (N+1,)``, ``cols``, and the
+    values ``(2, nnz, F)`` (L, R) along the faces (zero where a face lacks the entry)."""
+    mask = np.any((ml != 0) | (mr != 0), axis=0)
+    rows, cols = np.nonzero(mask)
+    ptr = np.searchsorted(rows, np.arange(mask.shape[0] + 1)).astype(np.int64)
+    vals = np.ascontiguousarray(np.stack([ml[:, rows, cols].T, mr[:, rows, cols].T]), dtype=float)
+    return ptr, cols.astype(np.int64), vals
 
 
 # ---------------------------------------------------------------------------------------------- PDE
@@ -593,17 +694,15 @@ class ABPHarmonic3D(Model, name="harmonic3d"):
 
     # ------------------------------------------------------------------ py-pde interface
     def _pack(self, grid, faces, ang):
-        """Packed operands of :func:`_rhs_parallel` for the face matrices ``faces`` and angular matrix ``ang``."""
-        bcols, bvals = _ell(ang)
-        args = [bcols, bvals]
+        """Packed operands of :func:`_rhs_parallel` for the face matrices ``faces`` and angular matrix ``ang``:
+        ``bptr (1, N+1), bcol, bval`` (CSR of B), per-face CSR of ``[M^L; M^R]/h`` for x and y (``ptr (n+1,
+        2N+1)``), the union CSR of z with values ``(2, nnz, nz+1)`` along z."""
+        ptr, col, val = _csr(np.asarray(ang, float))
+        args = [ptr[None, :], col, val]
         for axis in range(3):
             ml, mr = faces[axis]
             h = grid.discretization[axis]
-            cols, vals = _ell(np.stack([ml, mr]) / h)
-            vl, vr = vals[0], vals[1]
-            if axis == 2:
-                vl, vr = np.ascontiguousarray(np.moveaxis(vl, 0, -1)), np.ascontiguousarray(np.moveaxis(vr, 0, -1))
-            args += [cols, vl, vr]
+            args += list((_face_csr if axis < 2 else _line_csr)(ml / h, mr / h))
         return tuple(args)
 
     def _kernel_args(self, grid, part: str = "full", t=None):
@@ -640,16 +739,24 @@ class ABPHarmonic3D(Model, name="harmonic3d"):
     def _compiled_rate(self, grid, part: str = "full"):
         if not self.separable(grid):  # the assembled operator: the fused kernel's layout is separable
             return solvers.csr_rate(self.matrix(grid) if part == "full" else self._advection_matrix(grid))
-        b0, b1, x0, x1, x2, y0, y1, y2, z0, z1, z2 = self._kernel_args(grid, part)
-        big = self.n_modes * int(np.prod(grid.shape)) >= _PARALLEL_MIN_SIZE
-        kernel = _rhs_parallel if big else _rhs_serial  # chosen here: a global dispatch does not compile
+        b0, b1, b2, x0, x1, x2, y0, y1, y2, z0, z1, z2 = self._kernel_args(grid, part)
+        if self.n_modes * int(np.prod(grid.shape)) >= _PARALLEL_MIN_SIZE:  # chosen here: a global dispatch
+            kernel = _rhs_parallel  # does not compile
 
-        def rhs(data, t=0.0):
+            def rhs(data, t=0.0):
+                out = np.empty_like(data)
+                kernel(data, b0, b1, b2, x0, x1, x2, y0, y1, y2, z0, z1, z2, out, numba.get_num_threads())
+                return out
+
+            return rhs
+        kernel_s = _rhs_serial
+
+        def rhs_serial(data, t=0.0):
             out = np.empty_like(data)
-            kernel(data, b0, b1, x0, x1, x2, y0, y1, y2, z0, z1, z2, out)
+            kernel_s(data, b0, b1, b2, x0, x1, x2, y0, y1, y2, z0, z1, z2, out)
             return out
 
-        return rhs
+        return rhs_serial
 
     def _rate(self, grid, t, part: str = "full"):
         if not self.time_dependent:

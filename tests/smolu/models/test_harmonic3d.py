@@ -178,6 +178,82 @@ def test_compiled_rhs_equals_sparse_reference_and_conserves_mass(scheme, boundar
     assert abs(rhs[0].sum()) < 1e-13 * np.abs(rhs[0]).sum()  # d(mass)/dt = 0: only c_00 carries mass
 
 
+@pytest.mark.filterwarnings("ignore:cell Peclet", "ignore:grid spacing")
+@pytest.mark.parametrize("scheme", ["upwind", "central"])
+@pytest.mark.parametrize("L", [2, 4])
+@pytest.mark.parametrize("boundaries", [("wall",) * 3, ("periodic", "wall", "periodic")])
+def test_both_kernels_equal_the_sparse_operator_and_each_other_bitwise(L, scheme, boundaries, rng):
+    """The serial and the threaded kernel (any x-chunking) against the sparse operator ``matrix(grid) @ c`` and
+    the upwinded advection part against ``_advection_matrix``, to 1e-12 of the largest rate, with a trap (walls)
+    or a constant force (periodic axes), bottom heaviness and a constant torque; the threaded kernel gives the
+    serial kernel's bits with 1 and 2 numba threads and for any split of the slabs between chunks (the first
+    face of a chunk is computed by the same loop as every other)."""
+    import numba
+
+    from smolu.models import harmonic3d as h3
+
+    grid = make_grid(((-3, 3), (-2, 2.5), (0, 4)), (7, 6, 5), boundaries)
+    force = dict(force=(0.2, -0.1, 0.3)) if "periodic" in boundaries else dict(trap_stiffness=0.7)
+    eq = ABPHarmonic3D(FLUID, L=L, kT=0.8, v0=1.3, scheme=scheme,
+                       fields=_fields(weight=0.4, T0=1.1, torque=(0.3, -0.2, 0.5), **force))
+    n = (L + 1) ** 2
+    state = make_state(grid, L, rng.uniform(-1, 1, size=(n,) + grid.shape))
+    c = state.data
+    for part, mat in (("full", eq.matrix(grid)), ("advection", eq._advection_matrix(grid))):
+        ref = (mat @ c.ravel()).reshape(c.shape)
+        args = eq._kernel_args(grid, part)
+        serial = np.empty_like(c)
+        h3._rhs_serial(c, *args, serial)
+        assert np.abs(serial - ref).max() <= 1e-12 * np.abs(ref).max(), part
+        old = numba.get_num_threads()
+        try:
+            for threads in sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)}):
+                numba.set_num_threads(threads)
+                for nch in (1, 2, 3, 4, 7, threads):  # 7: one slab per chunk
+                    par = np.full_like(c, np.nan)
+                    h3._rhs_parallel(c, *args, par, nch)
+                    assert np.array_equal(par, serial), (part, threads, nch)
+        finally:
+            numba.set_num_threads(old)
+        for cuts in ([0, 3, 7], [0, 1, 2, 6, 7]):  # chunks as threads would take them
+            split = np.full_like(c, np.nan)
+            for i0, i1 in zip(cuts[:-1], cuts[1:]):
+                h3._chunk(c, i0, i1, *args, split)
+            assert np.array_equal(split, serial), (part, cuts)
+
+
+def test_kernels_called_from_jitted_code_give_the_same_bits(rng):
+    """py-pde's numba backend jits the right-hand side closure: there ``_rhs_serial`` (a Python function calling
+    ``_chunk``) runs through its numba overload and ``_rhs_parallel`` as a callee; both give the serial bits."""
+    import numba
+
+    from smolu.models import harmonic3d as h3
+
+    grid = make_grid(((-3, 3), (-2, 2.5), (0, 4)), (7, 6, 5))
+    eq = ABPHarmonic3D(FLUID, L=2, kT=0.8, v0=1.3, fields=_fields(trap_stiffness=0.7, weight=0.4, T0=1.1,
+                                                                     torque=(0.3, -0.2, 0.5)))
+    c = make_state(grid, 2, rng.uniform(-1, 1, size=(9,) + grid.shape)).data
+    args = eq._kernel_args(grid)
+    serial = np.empty_like(c)
+    h3._rhs_serial(c, *args, serial)
+
+    @numba.njit
+    def threaded(c, args, out, nch):
+        h3._rhs_parallel(c, *args, out, nch)
+
+    @numba.njit
+    def one(c, args, out):
+        h3._rhs_serial(c, *args, out)
+
+    for nch in (1, 2, 3):
+        out = np.full_like(c, np.nan)
+        threaded(c, args, out, nch)
+        assert np.array_equal(out, serial), nch
+    out = np.full_like(c, np.nan)
+    one(c, args, out)
+    assert np.array_equal(out, serial)
+
+
 def test_mass_conserved_over_many_steps(rng):
     grid = make_grid(((-3, 3), (-3, 3), (0, 5)), (8, 8, 10))
     eq = ABPHarmonic3D(FLUID, L=2, kT=1.0, v0=1.0,
