@@ -1,5 +1,6 @@
-"""Benchmark: ideal ABPs in a harmonic trap, N = 1, M realizations (the compiled fast path,
-``make_ideal_integrator`` -> ``particles.brownian.ideal.run_ideal``), particle-steps per second in 2D
+"""Benchmark: ideal ABPs in a harmonic trap, N = 1, M realizations (default M = 2e5, 200 steps, 3 repeats: about
+3 min on 2 cores; the compiled fast path, ``make_ideal_integrator`` -> ``particles.brownian.ideal.run_ideal``),
+particle-steps per second in 2D
 (monolayer, plane z) and 3D, reported as a ratio against a minimal loop measured in the same run.
 
 The floor: a minimal numba ``prange`` Euler-Maruyama loop with the same physics (harmonic trap, self-propulsion,
@@ -166,7 +167,7 @@ def cold_compile(plane) -> tuple[float, float]:
     return float(out[-2]), float(out[-1])
 
 
-def main(m=10**6, n=200, repeats=5):
+def main(m=200_000, n=200, repeats=3):
     load_before = _record.load_average()
     fluid = particles.Unbounded(radius=1.0, viscosity=1 / (8 * np.pi))
     dt, kT, v0, k = 1e-3, 1.0, 1.0, 1.0

@@ -146,10 +146,6 @@ def _displacement(s, px, py, pz, fx, fy, fz, tqx, tqy, tqz, dt, mu_t, mu_r, v0, 
     return dx, dy, dz, tx, ty, tz
 
 
-#: realizations per parallel work item of :func:`run_ideal` (one step buffer per item, not one per realization)
-_CHUNK = 64
-
-
 @jit(parallel=True)
 def run_ideal(pos, ori, rng, nsteps, dt, mu_t, mu_r, kT, v0, omega, trap_k, centres, force, torque, T0, wall_k,
               wall_h, plane, planar, max_jump, status, fail_step, fail_particle):
@@ -157,71 +153,48 @@ def run_ideal(pos, ori, rng, nsteps, dt, mu_t, mu_r, kT, v0, omega, trap_k, cent
     one per realization.
 
     Stops a realization at the first NaN or displacement larger than max_jump and records it; nothing of
-    that step is applied to it. Parallel over chunks of ``_CHUNK`` realizations (one step buffer per chunk); one
-    particle per realization keeps its state in registers over all steps and writes it once (the same arithmetic
-    in the same order as the buffered path: the same bits).
+    that step is applied to it.
     """
     m_tot, n = pos.shape[0], pos.shape[1]
     st = math.sqrt(2.0 * kT * mu_t * dt)
     sr = math.sqrt(2.0 * kT * mu_r * dt)
     nx, ny, nz = plane[0], plane[1], plane[2]
-    for c in prange((m_tot + _CHUNK - 1) // _CHUNK):
+    for m in prange(m_tot):
+        s = rng[m]
+        if status[m] != OK:
+            continue
         buf = np.empty((n, 6))
-        for m in range(c * _CHUNK, min(m_tot, (c + 1) * _CHUNK)):
-            s = rng[m]
-            if status[m] != OK:
-                continue
-            if n == 1:  # one particle: nothing to hold back, the state stays in registers
-                x, y, z = pos[m, 0, 0], pos[m, 0, 1], pos[m, 0, 2]
-                px, py, pz = ori[m, 0, 0], ori[m, 0, 1], ori[m, 0, 2]
-                for step in range(nsteps):
-                    fx = force[0] - trap_k * (x - centres[0, 0])
-                    fy = force[1] - trap_k * (y - centres[0, 1])
-                    fz = force[2] - trap_k * (z - centres[0, 2])
-                    if z < wall_h:
-                        fz += wall_k * (wall_h - z)
-                    tqx = torque[0] + T0 * py
-                    tqy = torque[1] - T0 * px
-                    tqz = torque[2]
-                    dx, dy, dz, tx, ty, tz = _displacement(s, px, py, pz, fx, fy, fz, tqx, tqy, tqz, dt, mu_t, mu_r,
-                                                           v0, omega, st, sr, nx, ny, nz, planar)
-                    jump = dx * dx + dy * dy + dz * dz
-                    if not (jump <= max_jump * max_jump):
-                        status[m] = NAN if jump != jump else JUMP
-                        fail_step[m] = step
-                        fail_particle[m] = 0
-                        break
-                    x, y, z = x + dx, y + dy, z + dz
-                    px, py, pz = _rotate(px, py, pz, tx, ty, tz)
-                pos[m, 0, 0], pos[m, 0, 1], pos[m, 0, 2] = x, y, z
-                ori[m, 0, 0], ori[m, 0, 1], ori[m, 0, 2] = px, py, pz
-                continue
-            for step in range(nsteps):
-                for i in range(n):
-                    x, y, z = pos[m, i, 0], pos[m, i, 1], pos[m, i, 2]
-                    px, py, pz = ori[m, i, 0], ori[m, i, 1], ori[m, i, 2]
-                    fx = force[0] - trap_k * (x - centres[i, 0])
-                    fy = force[1] - trap_k * (y - centres[i, 1])
-                    fz = force[2] - trap_k * (z - centres[i, 2])
-                    if z < wall_h:
-                        fz += wall_k * (wall_h - z)
-                    tqx = torque[0] + T0 * py
-                    tqy = torque[1] - T0 * px
-                    tqz = torque[2]
-                    dx, dy, dz, tx, ty, tz = _displacement(s, px, py, pz, fx, fy, fz, tqx, tqy, tqz, dt, mu_t, mu_r,
-                                                           v0, omega, st, sr, nx, ny, nz, planar)
-                    jump = dx * dx + dy * dy + dz * dz
-                    if not (jump <= max_jump * max_jump):
-                        status[m] = NAN if jump != jump else JUMP
-                        fail_step[m] = step
-                        fail_particle[m] = i
-                        break
+        for step in range(nsteps):
+            for i in range(n):
+                x, y, z = pos[m, i, 0], pos[m, i, 1], pos[m, i, 2]
+                px, py, pz = ori[m, i, 0], ori[m, i, 1], ori[m, i, 2]
+                fx = force[0] - trap_k * (x - centres[i, 0])
+                fy = force[1] - trap_k * (y - centres[i, 1])
+                fz = force[2] - trap_k * (z - centres[i, 2])
+                if z < wall_h:
+                    fz += wall_k * (wall_h - z)
+                tqx = torque[0] + T0 * py
+                tqy = torque[1] - T0 * px
+                tqz = torque[2]
+                dx, dy, dz, tx, ty, tz = _displacement(s, px, py, pz, fx, fy, fz, tqx, tqy, tqz, dt, mu_t, mu_r, v0,
+                                                       omega, st, sr, nx, ny, nz, planar)
+                jump = dx * dx + dy * dy + dz * dz
+                if not (jump <= max_jump * max_jump):
+                    status[m] = NAN if jump != jump else JUMP
+                    fail_step[m] = step
+                    fail_particle[m] = i
+                    break
+                if n == 1:  # one particle: it passed, nothing else to hold back (no buffer traffic)
+                    pos[m, 0, 0], pos[m, 0, 1], pos[m, 0, 2] = x + dx, y + dy, z + dz
+                    ori[m, 0, 0], ori[m, 0, 1], ori[m, 0, 2] = _rotate(px, py, pz, tx, ty, tz)
+                else:
                     buf[i, 0] = x + dx
                     buf[i, 1] = y + dy
                     buf[i, 2] = z + dz
                     buf[i, 3], buf[i, 4], buf[i, 5] = _rotate(px, py, pz, tx, ty, tz)
-                if status[m] != OK:
-                    break
+            if status[m] != OK:
+                break
+            if n > 1:
                 for i in range(n):
                     for a in range(3):
                         pos[m, i, a] = buf[i, a]
