@@ -245,12 +245,14 @@ def test_specialised_pair_kernels_equal_numpy_and_general_kernel(rng):
 
 
 @pytest.mark.slow
-def test_every_specialised_pair_kernel_equals_numpy(rng):
-    """All 127 combinations of terms that rigid_body_motion can compile."""
+def test_every_pair_of_terms_equals_numpy(rng):
+    """Every combination of two terms (21; single terms, forces + torques and all terms run by default): the terms
+    share accumulators in pairs only (2s, 3t, 3s the multiple of x; 2s, 3s the crossed Omega vector; 3a, 4a the
+    crossed V vector and the multiple of x in Omega), so every sharing is exercised. All 127 combinations passed
+    once (676 s, almost all of it compiling)."""
     import itertools
 
-    combos = [c for k in range(1, 8) for c in itertools.combinations(TERMS, k)]
-    _check_combos(combos, rng)
+    _check_combos(list(itertools.combinations(TERMS, 2)), rng)
 
 
 def test_pair_kernel_threads_give_the_same_bits(rng):
