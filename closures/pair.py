@@ -30,6 +30,7 @@ Regularisation: mobilities use the overlap (r < 2b) forms of Wajnryb et al. (201
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from numba import prange
@@ -541,12 +542,16 @@ class FixedOrientationPair:
             # sampled at the cell centres: the images are smooth on the cell scale (|R_1 - M R_2| >= 2b), and
             # their evaluation (numpy reflection of every slip mode) dominates the setup
             self.images = ImageConvolution(self._image_kernel, self.shape, self.spacing, grid.axes_bounds[2][0])
+        # 3D transforms are long enough for threaded FFTs to pay (issue 17, quiet 2-core machine: 90-124 ms against
+        # 119-148 ms per term at 64^3); the same bits with any worker count (pocketfft splits whole lines)
+        workers = numba.get_num_threads()
         if self.periodic:
             correction = _periodic_correction(self, int(supersample), n_f=3)
-            self.conv = Convolution(lambda k: self._fourier(k) + correction, self.shape, self.spacing, periodic=True)
+            self.conv = Convolution(lambda k: self._fourier(k) + correction, self.shape, self.spacing, periodic=True,
+                                    workers=workers)
         else:
             self.conv = Convolution(lambda r: _supersampled(self._kernel, r, self.spacing, int(supersample)),
-                                    self.shape, self.spacing)
+                                    self.shape, self.spacing, workers=workers)
         if two_body is not None:  # the neighbours' change of each sphere's own mobility: M = [g dmu^TT_11] * rho
             self.self_conv = Convolution(lambda r: _supersampled(self._self_kernel, r, self.spacing,
                                                                  int(supersample)), self.shape, self.spacing)

@@ -578,3 +578,25 @@ def test_monolayer_refuses_the_two_body_tensors_as_pair_kernels(two_body_tables)
     grid = make_grid((0, 8.0), (0, 8.0), (8, 8, 8))
     with pytest.raises(ValueError, match="self terms"):
         MonolayerPair(particles.Unbounded(1.0, 1.0), kT=1.0, grid=grid, greens=two_body_tables)
+
+
+def test_fixed_orientation_term_is_the_same_bits_with_any_fft_workers():
+    """The 3D term uses numba's thread count for its FFTs; one worker gives the same bits."""
+    import numba
+    import pde
+
+    import particles
+    from closures.pair import FixedOrientationPair
+
+    grid = pde.CartesianGrid([(-6, 6)] * 3, [12] * 3)
+    pair = FixedOrientationPair(particles.Unbounded(1.0, 1 / (8 * np.pi)), kT=1.0, grid=grid, closure="mean_field",
+                                slip={"V2s": 1.0}, supersample=1)
+    assert pair.conv.workers == numba.get_num_threads()
+    rho = np.random.default_rng(0).random(grid.shape)
+    force = np.zeros((3,) + grid.shape)
+    force[2] = -1.0
+    many = pair.velocity(rho, force)
+    pair.conv.workers = 1
+    one = pair.velocity(rho, force)
+    for a, b in zip(np.atleast_1d(many), np.atleast_1d(one)):
+        np.testing.assert_array_equal(a, b)
