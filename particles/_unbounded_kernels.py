@@ -189,9 +189,7 @@ def _pair_rows(i0, i1, x, y, z, force, torque, e2s, v3t, a3a, s3s, b4a, b, vel, 
                     wy += s * dy - u * ty
                     wz += s * dz - u * tz
                 if e2s is not None:
-                    ex = e2s[0, j] * dx + e2s[1, j] * dy + e2s[2, j] * dz
-                    ey = e2s[1, j] * dx + e2s[3, j] * dy + e2s[4, j] * dz
-                    ez = e2s[2, j] * dx + e2s[4, j] * dy + e2s[5, j] * dz
+                    ex, ey, ez = _sym2_dot(e2s, j, dx, dy, dz)
                     al = k2a * idr5
                     vx += al * ex
                     vy += al * ey
@@ -209,9 +207,7 @@ def _pair_rows(i0, i1, x, y, z, force, torque, e2s, v3t, a3a, s3s, b4a, b, vel, 
                     vy -= u * uy
                     vz -= u * uz
                 if a3a is not None:
-                    ax = a3a[0, j] * dx + a3a[1, j] * dy + a3a[2, j] * dz
-                    ay = a3a[1, j] * dx + a3a[3, j] * dy + a3a[4, j] * dz
-                    az = a3a[2, j] * dx + a3a[4, j] * dy + a3a[5, j] * dz
+                    ax, ay, az = _sym2_dot(a3a, j, dx, dy, dz)
                     qa = k3a1 * idr5
                     pvx += qa * ax
                     pvy += qa * ay
@@ -220,16 +216,8 @@ def _pair_rows(i0, i1, x, y, z, force, torque, e2s, v3t, a3a, s3s, b4a, b, vel, 
                     wy += qa * ay
                     wz += qa * az
                     cw += k3a2 * idr7 * (ax * dx + ay * dy + az * dz)
-                if s3s is not None or b4a is not None:
-                    xx, yy, zz = dx * dx, dy * dy, dz * dz
-                    xy2, xz2, yz2 = 2.0 * dx * dy, 2.0 * dx * dz, 2.0 * dy * dz
                 if s3s is not None:
-                    sx = s3s[0, j] * xx + s3s[3, j] * yy + s3s[5, j] * zz + s3s[1, j] * xy2 + s3s[2, j] * xz2 \
-                        + s3s[4, j] * yz2
-                    sy = s3s[1, j] * xx + s3s[6, j] * yy + s3s[8, j] * zz + s3s[3, j] * xy2 + s3s[4, j] * xz2 \
-                        + s3s[7, j] * yz2
-                    sz = s3s[2, j] * xx + s3s[7, j] * yy + s3s[9, j] * zz + s3s[4, j] * xy2 + s3s[5, j] * xz2 \
-                        + s3s[8, j] * yz2
+                    sx, sy, sz = _sym3_dot(s3s, j, dx, dy, dz)
                     al = ks1 * idr7 - ks2 * idr5
                     vx += al * sx
                     vy += al * sy
@@ -240,12 +228,7 @@ def _pair_rows(i0, i1, x, y, z, force, torque, e2s, v3t, a3a, s3s, b4a, b, vel, 
                     pwy -= ga * sy
                     pwz -= ga * sz
                 if b4a is not None:
-                    sx = b4a[0, j] * xx + b4a[3, j] * yy + b4a[5, j] * zz + b4a[1, j] * xy2 + b4a[2, j] * xz2 \
-                        + b4a[4, j] * yz2
-                    sy = b4a[1, j] * xx + b4a[6, j] * yy + b4a[8, j] * zz + b4a[3, j] * xy2 + b4a[4, j] * xz2 \
-                        + b4a[7, j] * yz2
-                    sz = b4a[2, j] * xx + b4a[7, j] * yy + b4a[9, j] * zz + b4a[4, j] * xy2 + b4a[5, j] * xz2 \
-                        + b4a[8, j] * yz2
+                    sx, sy, sz = _sym3_dot(b4a, j, dx, dy, dz)
                     qb = k4a1 * idr7
                     pvx += qb * sx
                     pvy += qb * sy
