@@ -394,7 +394,7 @@ class ABP2D(Model, name="abp2d"):
         if not compiled:
             def rhs_threads(data, t=0.0):
                 data = check_state(data, shape)
-                return rate(data, args, np.empty_like(data))
+                return rate(data, args, np.empty(data.shape))
 
             return rhs_threads
         planes = planes_for(args)
@@ -432,7 +432,7 @@ class ABP2D(Model, name="abp2d"):
 
         def rhs_python(data, t=0.0):  # Python: the pair fields come from FFT convolutions, fields from t
             data = check_state(data, grid.shape)
-            out = np.empty_like(data)
+            out = np.empty(data.shape)
             args = kernel_args(grid.shape, *faces(grid, t)[1],
                                *pair_fields(data if self.closure is not None else None, grid, t), self.D_t, self.D_r,
                                (hx, hy, ht), (px, py), central)

@@ -29,7 +29,7 @@ from numba import prange
 from particles._jit import jit
 from particles._threads import run_chunks
 
-__all__ = ["rate", "planes_for", "rate_kernel", "kernel_args", "check_state", "compress_theta_velocity"]
+__all__ = ["rate", "padded", "planes_for", "rate_kernel", "kernel_args", "check_state", "compress_theta_velocity"]
 
 
 @jit
@@ -69,9 +69,11 @@ def _make_planes(CENTRAL: bool, RESOLVED: bool):
     pair fields' theta axis has length nt; else 1); both are compile-time constants (numba prunes the other
     branches), so each use compiles only its own loop, lazily, and caches it (the cache index keys on them)."""
 
-    def planes(i_lo, i_hi, c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, out):
-        nx, ny, nt = c.shape
+    def planes(i_lo, i_hi, c_full, off, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, out):
+        nx, ny, nt = out.shape
+        o0, o1, o2 = off
         rhx, rhy, rht = 1.0 / hx, 1.0 / hy, 1.0 / ht
+        t_hi = o2 + nt
         for i in range(i_lo, i_hi):
             il = i - 1 if i > 0 else nx - 1
             ir = i + 1 if i < nx - 1 else 0
@@ -86,20 +88,25 @@ def _make_planes(CENTRAL: bool, RESOLVED: bool):
                     u = wy * sy[i, 0] * ey[k] + wy * ay[i, 0] + wy * by[i, 0, k]
                 else:
                     u = wy * sy[i, 0] * ey[k] + wy * ay[i, 0] + wy * by[i, 0, 0]  # (the old kernel's order)
-                ylow[k] = _flux(CENTRAL, u, c[i, ny - 1, k], c[i, 0, k], wy * dt_, rhy)
+                ylow[k] = _flux(CENTRAL, u, c_full[o0 + i, o1 + ny - 1, o2 + k], c_full[o0 + i, o1, o2 + k], wy * dt_,
+                                rhy)
             for j in range(ny):
                 jr = j + 1 if j < ny - 1 else 0
                 wy = 1.0 if (j < ny - 1 or py) else 0.0
                 dyr = wy * dt_
                 ju = j if ut.shape[1] > 1 else 0
+                # the rows of this cell and of its x and high y neighbours (contiguous: the theta loop vectorises)
+                cc, cxl, cxr = c_full[o0 + i, o1 + j, o2:t_hi], c_full[o0 + il, o1 + j, o2:t_hi], c_full[o0 + ir, o1 + j,
+                                                                                                        o2:t_hi]
+                cyr = c_full[o0 + i, o1 + jr, o2:t_hi]
                 sxl, sxr, syr = wl * sx[i, j], wr * sx[i + 1, j], wy * sy[i, j + 1]
                 if RESOLVED:
                     axl, axr, ayr, w = wl * ax[i, j], wr * ax[i + 1, j], wy * ay[i, j + 1], 0.0
-                    tlow = _flux(CENTRAL, ut[iu, ju, 0] + w + bw[i, j, 0], c[i, j, nt - 1], c[i, j, 0], dr_, rht)
+                    tlow = _flux(CENTRAL, ut[iu, ju, 0] + w + bw[i, j, 0], cc[nt - 1], cc[0], dr_, rht)
                 else:
                     axl, axr = wl * (ax[i, j] + bx[i, j, 0]), wr * (ax[i + 1, j] + bx[i + 1, j, 0])
                     ayr, w = wy * (ay[i, j + 1] + by[i, j + 1, 0]), bw[i, j, 0]
-                    tlow = _flux(CENTRAL, ut[iu, ju, 0] + w, c[i, j, nt - 1], c[i, j, 0], dr_, rht)
+                    tlow = _flux(CENTRAL, ut[iu, ju, 0] + w, cc[nt - 1], cc[0], dr_, rht)
                 # cells 0 .. nt-1; the high theta neighbour of the last one wraps to 0: it runs after the loop, so
                 # that the loop reads contiguous theta cells only (and vectorises)
                 for k in range(nt - 1):
@@ -112,9 +119,8 @@ def _make_planes(CENTRAL: bool, RESOLVED: bool):
                     else:
                         uxl, uxr, uyr = sxl * ex[k] + axl, sxr * ex[k] + axr, syr * ey[k] + ayr
                         utr = ut[iu, ju, kr] + w
-                    out[i, j, k], ylow[k], tlow = _cell(CENTRAL, c[i, j, k], c[il, j, k], c[ir, j, k], c[i, jr, k],
-                                                        c[i, j, kr], uxl, uxr, uyr, utr, dxl, dxr, dyr, dr_, rhx, rhy,
-                                                        rht, ylow[k], tlow)
+                    out[i, j, k], ylow[k], tlow = _cell(CENTRAL, cc[k], cxl[k], cxr[k], cyr[k], cc[kr], uxl, uxr, uyr,
+                                                        utr, dxl, dxr, dyr, dr_, rhx, rhy, rht, ylow[k], tlow)
                 k = nt - 1
                 if RESOLVED:
                     uxl = sxl * ex[k] + axl + wl * bx[i, j, k]
@@ -124,9 +130,8 @@ def _make_planes(CENTRAL: bool, RESOLVED: bool):
                 else:
                     uxl, uxr, uyr = sxl * ex[k] + axl, sxr * ex[k] + axr, syr * ey[k] + ayr
                     utr = ut[iu, ju, nt] + w
-                out[i, j, k], ylow[k], tlow = _cell(CENTRAL, c[i, j, k], c[il, j, k], c[ir, j, k], c[i, jr, k],
-                                                    c[i, j, 0], uxl, uxr, uyr, utr, dxl, dxr, dyr, dr_, rhx, rhy, rht,
-                                                    ylow[k], tlow)
+                out[i, j, k], ylow[k], tlow = _cell(CENTRAL, cc[k], cxl[k], cxr[k], cyr[k], cc[0], uxl, uxr, uyr, utr,
+                                                    dxl, dxr, dyr, dr_, rhx, rhy, rht, ylow[k], tlow)
 
     planes.__qualname__ = planes.__name__ = f"rate_planes_{'central' if CENTRAL else 'upwind'}" + (
         "_resolved" if RESOLVED else "")
@@ -147,29 +152,57 @@ def rate_kernel(planes, c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx,
     """``out = L c`` on numba's threads, one x plane per task, with the serial kernel ``planes``
     (:func:`planes_for`): the form py-pde's compiled steppers call (compiled only when one of them is built, for
     the one kernel it uses)."""
+    off = (np.int64(0), np.int64(0), np.int64(0))
     for i in prange(c.shape[0]):
         lo = np.int64(i)  # the parfor index is unsigned: one int64 specialisation of the planes
-        planes(lo, lo + 1, c, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, out)
+        planes(lo, lo + 1, c, off, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, dt_, dr_, hx, hy, ht, px, py, out)
 
 
 def planes_for(args):
-    """The serial kernel (``planes(i_lo, i_hi, c, *args[:-1], out)``) of the arguments ``args`` of
+    """The serial kernel (``planes(i_lo, i_hi, c_full, offsets, *args[:-1], out)``: ``c = c_full[o0:o0+nx,
+    o1:o1+ny, o2:o2+nt]``, :func:`padded`) of the arguments ``args`` of
     :func:`kernel_args`: its scheme and pair-field layout."""
     return _PLANES[bool(args[-1]), args[9].shape[2] > 1]
 
 
 def rate(c, args, out):
     """``out = L c`` from Python: the x planes split into ``numba.get_num_threads()`` slabs, the caller's thread
-    among those that compute them (:func:`particles._threads.run_chunks`: the kernel releases the GIL). Every cell is computed by the
-    same compiled code whatever the split: the same bits with any thread count. ``c`` and ``out``: C-contiguous
-    float64 of the grid's shape (ValueError otherwise: the kernel does not check its indices)."""
+    among those that compute them (:func:`particles._threads.run_chunks`: the kernel releases the GIL). Every cell
+    is computed by the same compiled code whatever the split: the same bits with any thread count. ``c``: float64
+    of the grid's shape, C-contiguous or a block of a C-contiguous array (:func:`padded`: py-pde's ``field.data``,
+    a view of the data with ghost cells, is read in place); ``out``: C-contiguous float64 of the grid's shape
+    (ValueError otherwise: the kernel does not check its indices)."""
     shape = (args[0].shape[0] - 1, args[0].shape[1], args[2].shape[0])
-    for a in (c, out):
-        if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
-            raise ValueError(f"c and out must be C-contiguous float64 arrays of shape {shape}, got {a.dtype} {a.shape}")
+    for name, a in (("c", c), ("out", out)):
+        if a.shape != shape or a.dtype != np.float64 or (name == "out" and not a.flags.c_contiguous):
+            raise ValueError(f"{name} must be a {'C-contiguous ' if name == 'out' else ''}float64 array of shape "
+                             f"{shape}, got {a.dtype} {a.shape}")
+    c_full, off = padded(c)
     planes, args = planes_for(args), args[:-1]
-    run_chunks(c.shape[0], lambda lo, hi: planes(lo, hi, c, *args, out))
+    run_chunks(c.shape[0], lambda lo, hi: planes(lo, hi, c_full, off, *args, out))
     return out
+
+
+def padded(c: np.ndarray):
+    """``(c_full, (o0, o1, o2))`` with ``c == c_full[o0:o0+nx, o1:o1+ny, o2:o2+nt]`` and ``c_full`` C-contiguous:
+    ``c`` itself (offsets 0) if it is C-contiguous; its base if ``c`` is a block of it (py-pde's ``field.data``
+    inside the data with ghost cells), so the kernel reads it in place with contiguous theta rows; else a
+    C-contiguous copy. ``c``: a 3D float64 array."""
+    zero = (0, 0, 0)
+    if c.flags.c_contiguous:
+        return c, zero
+    b = c.base
+    if (isinstance(b, np.ndarray) and b.ndim == 3 and b.dtype == c.dtype and b.flags.c_contiguous
+            and b.strides == c.strides):
+        start = c.__array_interface__["data"][0] - b.__array_interface__["data"][0]
+        off, rest = [], start
+        for s in b.strides:
+            off.append(rest // s)
+            rest -= off[-1] * s
+        if (start >= 0 and rest == 0 and sum(o * s for o, s in zip(off, b.strides)) == start
+                and all(o + n <= m for o, n, m in zip(off, c.shape, b.shape))):
+            return b, tuple(off)
+    return np.ascontiguousarray(c), zero
 
 
 def compress_theta_velocity(ut: np.ndarray) -> np.ndarray:
@@ -220,9 +253,10 @@ def kernel_args(shape, ax, ay, ex, ey, ut, sx, sy, bx, by, bw, d_t, d_r, h, peri
 
 
 def check_state(c, shape) -> np.ndarray:
-    """``c`` as a C-contiguous float64 array (a copy only if it is not one); ValueError unless it is a real (float
-    or integer) array of the grid ``shape`` (complex or object data are refused)."""
+    """``c`` as a float64 array (a copy only if it is not one; a non-contiguous float64 view stays a view, for
+    :func:`padded`); ValueError unless it is a real (float or integer) array of the grid ``shape`` (complex or
+    object data are refused)."""
     c = np.asarray(c)
     if c.shape != tuple(shape) or not (np.issubdtype(c.dtype, np.floating) or np.issubdtype(c.dtype, np.integer)):
         raise ValueError(f"data must be a real array of shape {tuple(shape)}, got {c.dtype} {c.shape}")
-    return np.ascontiguousarray(c, dtype=np.float64)
+    return np.asarray(c, dtype=np.float64)

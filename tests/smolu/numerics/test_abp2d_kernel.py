@@ -152,6 +152,28 @@ def test_bad_input():
     assert np.array_equal(rhs(view), rhs(np.ascontiguousarray(view)))
 
 
+def test_pypde_field_data_is_read_in_place(rng):
+    """py-pde's ``field.data`` is a block of the data with ghost cells: the kernel reads it there (no copy) and
+    gives the bits of its contiguous copy; a block of another shape or strides is copied instead."""
+    grid = make_grid((-3, 3), (-3, 3), (9, 8, 12))
+    eq = _model((False, False), "upwind")
+    state = pde.ScalarField(grid, rng.uniform(0.1, 1.0, size=grid.shape))
+    view = state.data
+    assert not view.flags.c_contiguous
+    full, off = K.padded(view)
+    assert full is state._data_full and off == (1, 1, 1)
+    assert np.shares_memory(full, view) and np.array_equal(full[1:-1, 1:-1, 1:-1], view)
+    rhs = eq.make_evolution_rate(state, backend=None)
+    assert np.array_equal(rhs(view, 0.0).view(np.int64), rhs(view.copy(), 0.0).view(np.int64))
+    big = rng.uniform(size=(12, 11, 15))
+    block = big[2:11, 1:9, 3:15]  # any block of a C-contiguous array
+    assert K.padded(block)[1] == (2, 1, 3) and K.padded(block)[0] is big
+    assert np.array_equal(rhs(block).view(np.int64), rhs(block.copy()).view(np.int64))
+    other = np.ones((9, 8, 24))[:, :, ::2]  # other strides: copied
+    full, off = K.padded(other)
+    assert full.flags.c_contiguous and off == (0, 0, 0) and not np.shares_memory(full, other)
+
+
 _SCRIPT = textwrap.dedent("""
     import hashlib, json, sys
     import numpy as np, particles, particles.fields as F
