@@ -5,8 +5,12 @@ layout (independent of theta or orientation-resolved), each compiled only when a
 call compiles one small serial function: no parfor). The pair fields always arrive as 3D arrays whose last axis is
 1 or ntheta; the theta velocities as (nx, ny, nt+1) or, when they do not depend on the position (no torque, a
 uniform one), (1, 1, nt+1), so that they do not add a state-sized read. Walls and periodic wraps are handled per
-plane and per row, outside the loop over theta, which reads contiguous theta cells only and vectorises (the low y
-flux carried in a row buffer, the theta flux in a register, the wrap of the last theta cell after the loop).
+plane and per row, outside the loop over theta, which reads contiguous theta rows only and vectorises with no
+scalar remainder when 4 divides nt: the low y fluxes are carried in a row buffer, the nt + 1 theta fluxes of a row
+(the wrap face twice) are computed into a second one first (1.4-1.5x faster serially than carrying the theta flux
+in a register, whose wrap left the loop nt - 1 cells and a scalar tail). The state is read where it lies: a
+block of a C-contiguous array (py-pde's ``field.data`` inside the data with ghost cells, :func:`padded`) is
+indexed with offsets instead of copied.
 
 Two entries: :func:`rate` (from Python: the planes split over ``numba.get_num_threads()`` threads, one of them
 the caller's) and :func:`rate_kernel` (a ``prange`` over planes, for py-pde's compiled steppers, compiled only
@@ -48,20 +52,18 @@ def _flux(central, u, cl, cr, d, rh):
 
 
 @jit
-def _cell(central, ci, cxl, cxr, cyr, ctr, uxl, uxr, uyr, utr, dxl, dxr, dyr, dr, rhx, rhy, rht, fyl, ftl):
-    """Rate of one cell from its four new face fluxes and the carried low y and theta fluxes; returns (rate, high
-    y flux, high theta flux)."""
+def _cell(central, ci, cxl, cxr, cyr, uxl, uxr, uyr, dxl, dxr, dyr, rhx, rhy, rht, fyl, ftl, ftr):
+    """Rate of one cell from its three new face fluxes (x low and high, y high), the carried low y flux and its
+    two theta fluxes; returns (rate, high y flux)."""
     if central:
         fxr = _central(uxr, ci, cxr, dxr, rhx)
         fxl = _central(uxl, cxl, ci, dxl, rhx)
         fyr = _central(uyr, ci, cyr, dyr, rhy)
-        ftr = _central(utr, ci, ctr, dr, rht)
     else:
         fxr = _upwind(uxr, ci, cxr, dxr, rhx)
         fxl = _upwind(uxl, cxl, ci, dxl, rhx)
         fyr = _upwind(uyr, ci, cyr, dyr, rhy)
-        ftr = _upwind(utr, ci, ctr, dr, rht)
-    return -(fxr - fxl) * rhx - (fyr - fyl) * rhy - (ftr - ftl) * rht, fyr, ftr
+    return -(fxr - fxl) * rhx - (fyr - fyl) * rhy - (ftr - ftl) * rht, fyr
 
 
 def _make_planes(CENTRAL: bool, RESOLVED: bool):
@@ -82,6 +84,7 @@ def _make_planes(CENTRAL: bool, RESOLVED: bool):
             dxl, dxr = wl * dt_, wr * dt_
             iu = i if ut.shape[0] > 1 else 0
             ylow = np.empty(nt)  # y flux through the low face of the current row, carried along j
+            ft = np.empty(nt + 1)  # theta fluxes of the current row: face k between cells k - 1 and k (0, nt: wrap)
             wy = 1.0 if py else 0.0
             for k in range(nt):
                 if RESOLVED:
@@ -102,36 +105,28 @@ def _make_planes(CENTRAL: bool, RESOLVED: bool):
                 sxl, sxr, syr = wl * sx[i, j], wr * sx[i + 1, j], wy * sy[i, j + 1]
                 if RESOLVED:
                     axl, axr, ayr, w = wl * ax[i, j], wr * ax[i + 1, j], wy * ay[i, j + 1], 0.0
-                    tlow = _flux(CENTRAL, ut[iu, ju, 0] + w + bw[i, j, 0], cc[nt - 1], cc[0], dr_, rht)
+                    ft[0] = _flux(CENTRAL, ut[iu, ju, 0] + w + bw[i, j, 0], cc[nt - 1], cc[0], dr_, rht)
+                    for k in range(nt - 1):
+                        ft[k + 1] = _flux(CENTRAL, ut[iu, ju, k + 1] + w + bw[i, j, k + 1], cc[k], cc[k + 1], dr_, rht)
+                    ft[nt] = _flux(CENTRAL, ut[iu, ju, nt] + w + bw[i, j, 0], cc[nt - 1], cc[0], dr_, rht)
                 else:
                     axl, axr = wl * (ax[i, j] + bx[i, j, 0]), wr * (ax[i + 1, j] + bx[i + 1, j, 0])
                     ayr, w = wy * (ay[i, j + 1] + by[i, j + 1, 0]), bw[i, j, 0]
-                    tlow = _flux(CENTRAL, ut[iu, ju, 0] + w, cc[nt - 1], cc[0], dr_, rht)
-                # cells 0 .. nt-1; the high theta neighbour of the last one wraps to 0: it runs after the loop, so
-                # that the loop reads contiguous theta cells only (and vectorises)
-                for k in range(nt - 1):
-                    kr = k + 1
+                    ft[0] = _flux(CENTRAL, ut[iu, ju, 0] + w, cc[nt - 1], cc[0], dr_, rht)
+                    for k in range(nt - 1):
+                        ft[k + 1] = _flux(CENTRAL, ut[iu, ju, k + 1] + w, cc[k], cc[k + 1], dr_, rht)
+                    ft[nt] = _flux(CENTRAL, ut[iu, ju, nt] + w, cc[nt - 1], cc[0], dr_, rht)
+                # every cell of the row in one loop without a wrap (its theta fluxes precomputed above), so that it
+                # vectorises with no scalar remainder when 4 divides nt
+                for k in range(nt):
                     if RESOLVED:
                         uxl = sxl * ex[k] + axl + wl * bx[i, j, k]
                         uxr = sxr * ex[k] + axr + wr * bx[i + 1, j, k]
                         uyr = syr * ey[k] + ayr + wy * by[i, j + 1, k]
-                        utr = ut[iu, ju, kr] + w + bw[i, j, kr]
                     else:
                         uxl, uxr, uyr = sxl * ex[k] + axl, sxr * ex[k] + axr, syr * ey[k] + ayr
-                        utr = ut[iu, ju, kr] + w
-                    out[i, j, k], ylow[k], tlow = _cell(CENTRAL, cc[k], cxl[k], cxr[k], cyr[k], cc[kr], uxl, uxr, uyr,
-                                                        utr, dxl, dxr, dyr, dr_, rhx, rhy, rht, ylow[k], tlow)
-                k = nt - 1
-                if RESOLVED:
-                    uxl = sxl * ex[k] + axl + wl * bx[i, j, k]
-                    uxr = sxr * ex[k] + axr + wr * bx[i + 1, j, k]
-                    uyr = syr * ey[k] + ayr + wy * by[i, j + 1, k]
-                    utr = ut[iu, ju, nt] + w + bw[i, j, 0]
-                else:
-                    uxl, uxr, uyr = sxl * ex[k] + axl, sxr * ex[k] + axr, syr * ey[k] + ayr
-                    utr = ut[iu, ju, nt] + w
-                out[i, j, k], ylow[k], tlow = _cell(CENTRAL, cc[k], cxl[k], cxr[k], cyr[k], cc[0], uxl, uxr, uyr, utr,
-                                                    dxl, dxr, dyr, dr_, rhx, rhy, rht, ylow[k], tlow)
+                    out[i, j, k], ylow[k] = _cell(CENTRAL, cc[k], cxl[k], cxr[k], cyr[k], uxl, uxr, uyr, dxl, dxr, dyr,
+                                                  rhx, rhy, rht, ylow[k], ft[k], ft[k + 1])
 
     planes.__qualname__ = planes.__name__ = f"rate_planes_{'central' if CENTRAL else 'upwind'}" + (
         "_resolved" if RESOLVED else "")
