@@ -288,46 +288,52 @@ def make_state(grid: pde.CartesianGrid, L: int, data=None) -> pde.FieldCollectio
 # depends neither on the thread count nor on where a thread's chunk of slabs starts (the first face of a chunk
 # is computed by the same loop as every other).
 @jit
-def _terms(dst, val, col, q0, q1, src, sr, so, m, first):
-    """``dst[:m] (= if first, else +=) sum_{q0 <= q < q1} val[q] src[sr + col[q], so:so + m]``, two terms per pass, in
-    stored order (0 + x is x: a first assignment gives the bits of a zero start). One helper for whole planes
-    (x-fluxes, angular part: so = 0, m = ny nz) and z-lines (y-fluxes: so = j nz, m = nz), with one signature (1-d
-    C dst, the whole 2-d C src buffer with a row offset): every extra jitted helper or specialisation costs about 0.5 s of cold compile (measured)."""
-    q = q0
+def _rows(dst, d0, val, col, ptr, f, p0, src, sr, so, m, first, n):
+    """``dst[d0 + r, :m] (= if first, else +=) sum_q val[q] src[sr + col[q], so:so + m]`` over the stored terms
+    ``ptr[f, p0 + r] <= q < ptr[f, p0 + r + 1]`` of every row ``r < n``, two terms per pass, in stored order (0 + x
+    is x: a first assignment gives the bits of a zero start). One helper, with one signature (2-d C dst and src
+    with row offsets), for whole planes (x-fluxes, angular part: so = 0, m = ny nz) and z-lines (y-fluxes: so =
+    j nz, m = nz), all N rows of a face per call: one call per row cost 1.25-1.4x the whole kernel in call
+    overhead (the array arguments' reference counts), and every extra jitted helper or specialisation about 0.5 s
+    of cold compile (measured)."""
     so, m = np.uint64(so), np.uint64(m)  # unsigned: so + k needs no negative-index wrap (measured 1.5x)
-    if first:
+    for r in range(n):
+        q, q1, dr = ptr[f, p0 + r], ptr[f, p0 + r + 1], d0 + r
+        if first:
+            if q < q1:
+                v0, s0 = val[q], sr + col[q]
+                for k in range(m):
+                    dst[dr, k] = v0 * src[s0, so + k]
+                q += 1
+            else:
+                for k in range(m):
+                    dst[dr, k] = 0.0
+        while q + 2 <= q1:
+            v0, s0, v1, s1 = val[q], sr + col[q], val[q + 1], sr + col[q + 1]
+            for k in range(m):
+                dst[dr, k] = (dst[dr, k] + v0 * src[s0, so + k]) + v1 * src[s1, so + k]
+            q += 2
         if q < q1:
             v0, s0 = val[q], sr + col[q]
             for k in range(m):
-                dst[k] = v0 * src[s0, so + k]
-            q += 1
-        else:
-            for k in range(m):
-                dst[k] = 0.0
-    while q + 2 <= q1:
-        v0, s0, v1, s1 = val[q], sr + col[q], val[q + 1], sr + col[q + 1]
-        for k in range(m):
-            dst[k] = (dst[k] + v0 * src[s0, so + k]) + v1 * src[s1, so + k]
-        q += 2
-    if q < q1:
-        v0, s0 = val[q], sr + col[q]
-        for k in range(m):
-            dst[k] += v0 * src[s0, so + k]
+                dst[dr, k] += v0 * src[s0, so + k]
 
 
 @jit
-def _z_line(fz, val, col, q0, q1, w, ra, o, nz):
-    """z-fluxes of faces 0..nz of one row on the z-line at ``w[ra + s, o:o + nz]`` (faces 0 and nz from the
-    wrapped cells; their values vanish on walls), ``fz[k] = sum_q vl[q, k] w[s, k-1] + vr[q, k] w[s, k]``."""
+def _z_lines(fz, val, col, ptr, w, ra, o, nz, n):
+    """z-fluxes ``fz[r, :nz + 1]`` of faces 0..nz of every row r < n on the z-line at ``w[ra + s, o:o + nz]``
+    (faces 0 and nz from the wrapped cells; their values vanish on walls), ``fz[r, k] = sum_q vl[q, k] w[s, k-1]
+    + vr[q, k] w[s, k]``."""
     o, nz, one = np.uint64(o), np.uint64(nz), np.uint64(1)  # unsigned indices: no negative-index wrap
-    for k in range(nz + one):
-        fz[k] = 0.0
-    for q in range(q0, q1):
-        s0 = ra + col[q]
-        fz[0] = (fz[0] + val[0, q, 0] * w[s0, o + nz - one]) + val[1, q, 0] * w[s0, o]
-        for k in range(one, nz):
-            fz[k] = (fz[k] + val[0, q, k] * w[s0, o + k - one]) + val[1, q, k] * w[s0, o + k]
-        fz[nz] = (fz[nz] + val[0, q, nz] * w[s0, o + nz - one]) + val[1, q, nz] * w[s0, o]
+    for r in range(n):
+        for k in range(nz + one):
+            fz[r, k] = 0.0
+        for q in range(ptr[r], ptr[r + 1]):
+            s0 = ra + col[q]
+            fz[r, 0] = (fz[r, 0] + val[0, q, 0] * w[s0, o + nz - one]) + val[1, q, 0] * w[s0, o]
+            for k in range(one, nz):
+                fz[r, k] = (fz[r, k] + val[0, q, k] * w[s0, o + k - one]) + val[1, q, k] * w[s0, o + k]
+            fz[r, nz] = (fz[r, nz] + val[0, q, nz] * w[s0, o + nz - one]) + val[1, q, nz] * w[s0, o]
 
 
 @jit
@@ -337,24 +343,23 @@ def _chunk(c, i0, i1, bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr
     is the serial kernel, :func:`_rhs_parallel` threads it over chunks. Iteration ``i = i0 - 1`` only computes
     the x-flux of face i0 (by the same loop as every other face). The helpers are called, not inlined: numba's
     inline="always" there cost atomic reference counts of the array arguments per call (measured: 7 of 13 ms at
-    L = 4). Cold compile: one helper (:func:`_terms`, one signature), all buffers 2-d, the z-line loop and the
-    slab copy written out here (each separate jitted function cost 0.2 - 0.6 s to compile)."""
+    L = 4). Cold compile: two helpers (:func:`_rows`, one signature, and :func:`_z_lines`), all buffers 2-d, the
+    slab copies written out here (each separate jitted function cost 0.2 - 0.6 s to compile)."""
     n, nx, ny, nz = c.shape
     # planes (N, ny + 1, nz) flattened: one spare line keeps the coefficient rows off 4 KB multiples (cache sets)
     p = (ny + 1) * nz
     w = np.zeros((2 * n, p))  # slab i in rows sa n .. sa n + n, slab i + 1 in rows sb n ..
     fx = np.zeros((2 * n, p))  # x-flux of face i in slot sa, of face i + 1 in slot sb
-    bw = np.zeros((n, p))  # angular part of slab i
-    ob = np.zeros((n, p))  # rates of slab i
+    ob = np.zeros((n, p))  # rates of slab i (first its angular part)
     fy = np.zeros((2 * n, nz))  # y-flux of face j in slot so, of face j + 1 in slot sn
-    fz = np.zeros(nz + 1)
+    fz = np.zeros((n, nz + 1))  # z-fluxes of the current line
     m = ny * nz
-    nzu = np.uint64(nz)  # unsigned z index: o + k needs no negative-index wrap
+    nzu, one = np.uint64(nz), np.uint64(1)  # unsigned z index: o + k needs no negative-index wrap
     yes, no, zero = nx > 0, nx < 0, nx - nx  # runtime values: literals would compile each helper again
     for i in range(i0 - 2, i1):
         sa = (i - i0 + 2) % 2
         sb = 1 - sa
-        ra, rb = sa * n, sb * n  # rows of slot sa, sb in w and fx (row offsets, not views: one signature of _terms)
+        ra, rb = sa * n, sb * n  # rows of slot sa, sb in w and fx (row offsets, not views: one signature of _rows)
         ic = (i + 1 + nx) % nx  # copy slab i + 1 into slot sb
         for s in range(n):
             for j in range(ny):
@@ -363,30 +368,29 @@ def _chunk(c, i0, i1, bptr, bcol, bval, xptr, xcol, xval, yptr, ycol, yval, zptr
                     w[rb + s, o + k] = c[s, ic, j, k]
         if i < i0 - 1:
             continue
-        for r in range(n):  # x-flux of face i + 1: M^L slab i + M^R slab i + 1
-            _terms(fx[rb + r], xval, xcol, xptr[i + 1, r], xptr[i + 1, r + 1], w, ra, zero, m, yes)
-            _terms(fx[rb + r], xval, xcol, xptr[i + 1, n + r], xptr[i + 1, n + r + 1], w, rb, zero, m, no)
+        # x-flux of face i + 1: M^L slab i + M^R slab i + 1
+        _rows(fx, rb, xval, xcol, xptr, i + 1, zero, w, ra, zero, m, yes, n)
+        _rows(fx, rb, xval, xcol, xptr, i + 1, n, w, rb, zero, m, no, n)
         if i < i0:
             continue
-        for r in range(n):
-            _terms(bw[r], bval, bcol, bptr[0, r], bptr[0, r + 1], w, ra, zero, m, yes)
-        for r in range(n):  # y-flux of face 0 (from the wrapped line on a periodic axis; no terms on a wall)
-            _terms(fy[r], yval, ycol, yptr[0, r], yptr[0, r + 1], w, ra, (ny - 1) * nz, nz, yes)
-            _terms(fy[r], yval, ycol, yptr[0, n + r], yptr[0, n + r + 1], w, ra, zero, nz, no)
+        _rows(ob, zero, bval, bcol, bptr, zero, zero, w, ra, zero, m, yes, n)
+        # y-flux of face 0 (from the wrapped line on a periodic axis; no terms on a wall)
+        _rows(fy, zero, yval, ycol, yptr, zero, zero, w, ra, (ny - 1) * nz, nz, yes, n)
+        _rows(fy, zero, yval, ycol, yptr, zero, n, w, ra, zero, nz, no, n)
         for j in range(ny):
             jn = (j + 1) % ny  # the next line (wrapped)
             so = j % 2
             sn = 1 - so
             yo, yn = so * n, sn * n
+            # y-flux of face j + 1: M^L (line j) + M^R (line j + 1)
+            _rows(fy, yn, yval, ycol, yptr, j + 1, zero, w, ra, j * nz, nz, yes, n)
+            _rows(fy, yn, yval, ycol, yptr, j + 1, n, w, ra, jn * nz, nz, no, n)
+            o = np.uint64(j * nz)
+            _z_lines(fz, zval, zcol, zptr, w, ra, o, nz, n)
             for r in range(n):
-                # y-flux of face j + 1: M^L (line j) + M^R (line j + 1)
-                _terms(fy[yn + r], yval, ycol, yptr[j + 1, r], yptr[j + 1, r + 1], w, ra, j * nz, nz, yes)
-                _terms(fy[yn + r], yval, ycol, yptr[j + 1, n + r], yptr[j + 1, n + r + 1], w, ra, jn * nz, nz, no)
-                o = np.uint64(j * nz)
-                _z_line(fz, zval, zcol, zptr[r], zptr[r + 1], w, ra, o, nz)
                 for k in range(nzu):
-                    ob[r, o + k] = bw[r, o + k] + (((fx[ra + r, o + k] - fx[rb + r, o + k])
-                                                    + (fy[yo + r, k] - fy[yn + r, k])) + (fz[k] - fz[k + np.uint64(1)]))
+                    ob[r, o + k] = ob[r, o + k] + (((fx[ra + r, o + k] - fx[rb + r, o + k])
+                                                    + (fy[yo + r, k] - fy[yn + r, k])) + (fz[r, k] - fz[r, k + one]))
         for r in range(n):  # the slab's rates, each coefficient plane written as one contiguous block (stores
             for j in range(ny):  # scattered over the N planes, 4 KB-aliased, cost more than the arithmetic)
                 for k in range(nz):
