@@ -9,7 +9,8 @@ Figures:
 * **ns per pair at N = 4000** (N^2 pairs, the self pair included as in every loop here) of the pair sums alone
   (``rigid_body_kernel``) for forces only, forces + torques and all terms, each taken alternately with two
   floors compiled here with the same numba threads and fastmath flags (SAFE_FASTMATH):
-  the *minimal floor*, a prange loop over receivers whose inner loop over sources has the same sqrt and
+  the *minimal floor*, a loop over receivers (on the kernel's own threads and receiver chunks) whose inner
+  loop over sources has the same sqrt and
   division count per pair as the kernel (one of each) and the fewest flops that accumulate a 3-vector
   (3 sub, 5 for r^2, 3 mul + 3 add), and the *input floor*, the same loop that also reads every source
   component the configuration reads and multiply-adds each once into 6 accumulators (the kernel cannot read
@@ -45,7 +46,6 @@ import numba  # noqa: E402
 os.environ.setdefault("OMP_NUM_THREADS", str(numba.get_num_threads()))
 
 import numpy as np  # noqa: E402
-from numba import prange  # noqa: E402
 
 import _record  # noqa: E402
 import particles  # noqa: E402
@@ -88,11 +88,15 @@ def input_floor_flops(terms) -> int:
 
 
 # ----------------------------------------------------------------------------------------------- floors
-@numba.njit(parallel=True, fastmath=SAFE_FASTMATH, cache=True)
-def floor_minimal(x, y, z, f, out):
-    """One sqrt and one division per pair, the fewest flops accumulating a 3-vector."""
+# The floors run on the kernel's own threads (particles._threads.run_chunks over serial nogil loops, the same
+# receiver chunks as rigid_body_kernel): as OpenMP prange loops they left numba's OpenMP workers spinning into
+# the next call of the kernel, which then ran 1.3x slower right after a floor than alone (forces at N = 4000:
+# 1.43 against 1.10 ns/pair, load 0.7), an artefact of mixing two thread pools in one timing loop.
+@numba.njit(fastmath=SAFE_FASTMATH, cache=True, nogil=True)
+def _floor_minimal_rows(i0, i1, x, y, z, f, out):
+    """One sqrt and one division per pair, the fewest flops accumulating a 3-vector (receivers i0..i1)."""
     n = x.shape[0]
-    for i in prange(n):
+    for i in range(i0, i1):
         xi, yi, zi = x[i], y[i], z[i]
         vx = vy = vz = 0.0
         for j in range(n):
@@ -109,11 +113,16 @@ def floor_minimal(x, y, z, f, out):
         out[2, i] = vz
 
 
-@numba.njit(parallel=True, fastmath=SAFE_FASTMATH, cache=True)
-def floor_input(x, y, z, f, t, e2s, v3t, a3a, s3s, b4a, out):
+def floor_minimal(x, y, z, f, out):
+    """:func:`_floor_minimal_rows` over all receivers on the kernel's threads."""
+    K._run_rows(x.shape[0], lambda i0, i1: _floor_minimal_rows(i0, i1, x, y, z, f, out))
+
+
+@numba.njit(fastmath=SAFE_FASTMATH, cache=True, nogil=True)
+def _floor_input_rows(i0, i1, x, y, z, f, t, e2s, v3t, a3a, s3s, b4a, out):
     """The minimal floor reading every source component of the configuration once (None: not read)."""
     n = x.shape[0]
-    for i in prange(n):
+    for i in range(i0, i1):
         xi, yi, zi = x[i], y[i], z[i]
         v0 = v1 = v2 = v3 = v4 = v5 = 0.0
         for j in range(n):
@@ -176,6 +185,11 @@ def floor_input(x, y, z, f, t, e2s, v3t, a3a, s3s, b4a, out):
         out[3, i] = v3
         out[4, i] = v4
         out[5, i] = v5
+
+
+def floor_input(x, y, z, f, t, e2s, v3t, a3a, s3s, b4a, out):
+    """:func:`_floor_input_rows` over all receivers on the kernel's threads."""
+    K._run_rows(x.shape[0], lambda i0, i1: _floor_input_rows(i0, i1, x, y, z, f, t, e2s, v3t, a3a, s3s, b4a, out))
 
 
 # ----------------------------------------------------------------------------------------------- inputs

@@ -144,20 +144,26 @@ def _pair_rows(i0, i1, x, y, z, force, torque, e2s, v3t, a3a, s3s, b4a, b, vel, 
         j1 = min(n, j0 + PAIR_BLOCK)
         for i in range(i0, i1):
             xi, yi, zi = x[i], y[i], z[i]
-            for j in range(j0, j1):  # pass 1: 1/r of the block, the one sqrt and division per pair; the
-                dx = xi - x[j]        # terms (pass 2) then wait on no long-latency result
-                dy = yi - y[j]
-                dz = zi - z[j]
-                r2 = dx * dx + dy * dy + dz * dz
-                rinv[j - j0] = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
-                close += (r2 < lim) & (r2 > 0.0)
+            if e2s is None and v3t is None and a3a is None and s3s is None and b4a is None:
+                for j in range(j0, j1):  # pass 1 (forces and torques only): 1/r of the block, the one sqrt and
+                    dx = xi - x[j]        # division per pair; the terms (pass 2) then wait on no long-latency
+                    dy = yi - y[j]        # result
+                    dz = zi - z[j]
+                    r2 = dx * dx + dy * dy + dz * dz
+                    rinv[j - j0] = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
+                    close += (r2 < lim) & (r2 > 0.0)
             vx = vy = vz = 0.0
             wx = wy = wz = 0.0
-            for j in range(j0, j1):  # pass 2: the terms, multiply-adds only
+            for j in range(j0, j1):  # the terms, multiply-adds only (and with a slip term the 1/r too)
                 dx = xi - x[j]
                 dy = yi - y[j]
                 dz = zi - z[j]
-                idr = rinv[j - j0]
+                if e2s is None and v3t is None and a3a is None and s3s is None and b4a is None:
+                    idr = rinv[j - j0]
+                else:  # enough independent multiply-adds per pair to hide the sqrt and division: one pass
+                    r2 = dx * dx + dy * dy + dz * dz
+                    idr = 1.0 / math.sqrt(r2) if r2 > 0.0 else 0.0
+                    close += (r2 < lim) & (r2 > 0.0)
                 idr2 = idr * idr
                 idr3 = idr2 * idr
                 idr5 = idr3 * idr2
