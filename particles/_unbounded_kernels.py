@@ -111,10 +111,13 @@ def _pair_rows(i0, i1, x, y, z, force, torque, e2s, v3t, a3a, s3s, b4a, b, vel, 
     inside; a combination compiles when a call first needs it. x, y, z (N,) and the sources (k, N) are
     structure-of-arrays, the loop over sources j is branch-free (the self pair: 1/r = 0 by a select) and
     vectorises; one sqrt and one division per pair. Sources are taken in blocks of ``PAIR_BLOCK`` (kept in
-    L2 across the receivers). Coefficients: as :func:`_rigid_body_row` with the constants folded in; ``force``
+    L2 across the receivers). With forces and torques only, 1/r of a block comes first in a pass of its own
+    (the terms then wait on no long-latency result); with a slip term the terms have enough independent
+    multiply-adds to hide the sqrt and division, and one pass is 1.1-1.26x faster (measured at N = 4000; the
+    same for 2s and 3a alone). Coefficients: as :func:`_rigid_body_row` with the constants folded in; ``force``
     and ``torque`` come multiplied by 1/(8 pi eta) (:func:`rigid_body_kernel`), so no factor per pair.
-    ``near[0]`` is set to 1 if a pair of these receivers is closer than 2b (the first pass counts them, on the
-    ports the sqrt and division leave idle), so the caller needs no neighbour search to know there is none.
+    ``near[0]`` is set to 1 if a pair of these receivers is closer than 2b (counted where 1/r is computed, on
+    the ports the sqrt and division leave idle), so the caller needs no neighbour search to know there is none.
     """
     n = x.shape[0]
     lim = 4.0 * b * b * (1.0 + 1e-12)  # conservative: the caller's exact test decides
