@@ -34,7 +34,8 @@ import pde
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from ..numerics import solvers
-from ..numerics._abp2d_kernel import check_state, kernel_args, planes_for, rate, rate_kernel
+from ..numerics._abp2d_kernel import (check_state, face_average, kernel_args, planes_for, rate, rate_kernel,
+                                      theta_face_average)
 from ..numerics.fv import flux_matrix
 from .base import Model
 
@@ -229,8 +230,8 @@ class ABP2D(Model, name="abp2d"):
         rho = harm[0] if harm is not None else np.sum(c, axis=2) * ht
         if self._pair is None:  # a local closure: the speed factor alone
             factor = self.closure.speed_factor(rho)
-            return (_to_faces(factor, 0, px), _to_faces(factor, 1, py), np.zeros((nx + 1, ny)), np.zeros((nx, ny + 1)),
-                    np.zeros((nx, ny)))
+            return (face_average(factor, 0, px), face_average(factor, 1, py), np.zeros((nx + 1, ny)),
+                    np.zeros((nx, ny + 1)), np.zeros((nx, ny)))
         key = ("pair", id(grid))
         if key not in self._cache or self.time_dependent:
             tt = 0.0 if t is None else t
@@ -243,9 +244,9 @@ class ABP2D(Model, name="abp2d"):
             tau = (c * torque).sum(axis=2) * ht
         u, w = self._pair.velocities(c, force, tau, rho=rho, harmonics=harm)
         if w.ndim == 2:  # independent of theta
-            return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), w
+            return sx, sy, face_average(u[0], 0, px), face_average(u[1], 1, py), w
         # orientation-resolved: theta faces average the two cells (periodic in theta)
-        return sx, sy, _to_faces(u[0], 0, px), _to_faces(u[1], 1, py), 0.5 * (w + np.roll(w, 1, axis=2))
+        return sx, sy, face_average(u[0], 0, px), face_average(u[1], 1, py), theta_face_average(w)
 
     def _check_resolution(self, grid):
         """Warn when the grid cannot resolve the smallest length of the density, the larger of the

@@ -152,6 +152,25 @@ def test_bad_input():
     assert np.array_equal(rhs(view), rhs(np.ascontiguousarray(view)))
 
 
+@pytest.mark.parametrize("periodic", [False, True])
+@pytest.mark.parametrize("shape", [(7, 5), (7, 5, 6), (2, 3, 1)])
+def test_face_averages_are_the_bits_of_numpy(shape, periodic, rng):
+    """The compiled face averages of the pair fields equal the numpy form bit for bit (x and y faces of 2D and
+    3D fields, walls and periodic wraps, and the theta faces of an orientation-resolved angular velocity)."""
+    from smolu.models.abp2d import _to_faces
+
+    f = rng.normal(size=shape)
+    for axis in (0, 1):
+        got, ref = K.face_average(f, axis, periodic), _to_faces(f, axis, periodic)
+        assert got.shape == ref.shape and got.flags.c_contiguous
+        assert np.array_equal(got.view(np.int64), ref.view(np.int64))
+    if len(shape) == 3:
+        ref = 0.5 * (f + np.roll(f, 1, axis=2))
+        assert np.array_equal(K.theta_face_average(f).view(np.int64), ref.view(np.int64))
+    with pytest.raises(ValueError, match="axis 0 or 1"):
+        K.face_average(f, 2, periodic)
+
+
 def test_pypde_field_data_is_read_in_place(rng):
     """py-pde's ``field.data`` is a block of the data with ghost cells: the kernel reads it there (no copy) and
     gives the bits of its contiguous copy; a block of another shape or strides is copied instead."""
