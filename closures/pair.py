@@ -389,12 +389,12 @@ class MonolayerPair:
         if len(self._phi):
             out[self._i_h:] = harm
 
-    def velocities(self, c, force=None, torque_density=None, rho=None, harmonics=None):
-        """``(U, W_z)`` at cell centres for c1 (nx, ny, nt) [velocity, 1/time]: U (2, nx, ny) and W_z (nx, ny),
-        or (2, nx, ny, nt) and (nx, ny, nt) for an orientation-resolved closure (``rho`` or the :meth:`moments`
-        may be passed if already computed); new arrays on every call."""
+    def channel_velocities(self, c, force=None, torque_density=None, rho=None, harmonics=None):
+        """The convolutions behind :meth:`velocities`: (3 n_channels, nx, ny), row ``3 c + a`` the channel c of
+        component a of (U_x, U_y, W_z) (n_channels = 1 without orientation resolution); ``U(R, theta_1) =
+        sum_c basis_c(theta_1) U_c(R)`` with the basis :attr:`channel_basis` (n_channels, nt). A new array."""
         if self.conv is None:
-            return np.zeros((2,) + self.shape), np.zeros(self.shape)
+            return np.zeros((3 * self.n_channels,) + self.shape)
         if self.periodic:
             out = self.conv(self.sources(c, force, torque_density, rho, harmonics))
         else:  # the sources written straight into the convolution's zero-padded buffer
@@ -402,6 +402,20 @@ class MonolayerPair:
             out = self.conv.convolve_into(lambda s: self._fill_sources(s, c, force, torque_density, rho, harmonics))
         if self.closure.pair_factor != 1.0:
             out *= self.closure.pair_factor
+        return out
+
+    @property
+    def channel_basis(self) -> np.ndarray:
+        """(n_channels, nt): 1, cos theta, sin theta, cos 2 theta, ... at the theta cells."""
+        return self._channel_basis
+
+    def velocities(self, c, force=None, torque_density=None, rho=None, harmonics=None):
+        """``(U, W_z)`` at cell centres for c1 (nx, ny, nt) [velocity, 1/time]: U (2, nx, ny) and W_z (nx, ny),
+        or (2, nx, ny, nt) and (nx, ny, nt) for an orientation-resolved closure (``rho`` or the :meth:`moments`
+        may be passed if already computed); new arrays on every call."""
+        if self.conv is None:
+            return np.zeros((2,) + self.shape), np.zeros(self.shape)
+        out = self.channel_velocities(c, force, torque_density, rho, harmonics)
         if self.orientational:  # U(R, theta_1) = sum_c basis_c(theta_1) U_c(R)
             out = (out.reshape(self.n_channels, -1).T @ self._channel_basis).reshape((3,) + self.shape + (-1,))
         return out[:2], out[2]

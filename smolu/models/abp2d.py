@@ -35,7 +35,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from ..numerics import solvers
 from ..numerics._abp2d_kernel import (check_state, face_average, kernel_args, planes_for, rate, rate_kernel,
-                                      theta_face_average)
+                                      resolved_pair_faces)
 from ..numerics.fv import flux_matrix
 from .base import Model
 
@@ -242,11 +242,12 @@ class ABP2D(Model, name="abp2d"):
             tau = torque.flat[0] * rho
         else:
             tau = (c * torque).sum(axis=2) * ht
+        if self._pair.orientational:  # face averages straight from the angular channels (and theta faces)
+            ch = self._pair.channel_velocities(c, force, tau, rho=rho, harmonics=harm)
+            return (sx, sy, *resolved_pair_faces(ch.reshape((self._pair.n_channels, 3) + ch.shape[1:]),
+                                                 self._pair.channel_basis, (px, py)))
         u, w = self._pair.velocities(c, force, tau, rho=rho, harmonics=harm)
-        if w.ndim == 2:  # independent of theta
-            return sx, sy, face_average(u[0], 0, px), face_average(u[1], 1, py), w
-        # orientation-resolved: theta faces average the two cells (periodic in theta)
-        return sx, sy, face_average(u[0], 0, px), face_average(u[1], 1, py), theta_face_average(w)
+        return sx, sy, face_average(u[0], 0, px), face_average(u[1], 1, py), w
 
     def _check_resolution(self, grid):
         """Warn when the grid cannot resolve the smallest length of the density, the larger of the

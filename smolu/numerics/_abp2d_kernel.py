@@ -33,7 +33,7 @@ from numba import prange
 from particles._jit import jit
 from particles._threads import run_chunks
 
-__all__ = ["face_average", "theta_face_average", "rate", "padded", "planes_for", "rate_kernel", "kernel_args", "check_state", "compress_theta_velocity"]
+__all__ = ["face_average", "resolved_pair_faces", "rate", "padded", "planes_for", "rate_kernel", "kernel_args", "check_state", "compress_theta_velocity"]
 
 
 @jit
@@ -229,8 +229,8 @@ def face_average(field, axis: int, periodic: bool) -> np.ndarray:
     """Cell field (nx, ny) or (nx, ny, m) -> face values along ``axis`` (0 or 1; n + 1 faces), C-contiguous:
     neighbour averages ``(f_i + f_(i-1))/2``; the boundary faces average across the wrap (periodic) or copy the
     edge cell (walls: their flux is zero anyway). The bits of :func:`smolu.models.abp2d._to_faces` (numpy),
-    compiled and shared by numba's threads (x rows): 5-8x faster on the (128, 128, 64) fields of an
-    orientation-resolved closure."""
+    compiled and shared by numba's threads (x rows): 0.36-0.38 ms against numpy's 2.0-4.0 ms for a (128, 128,
+    64) field."""
     f = np.ascontiguousarray(field, dtype=float)
     two = f.ndim == 2
     if two:
@@ -245,22 +245,66 @@ def face_average(field, axis: int, periodic: bool) -> np.ndarray:
 
 
 @jit
-def _theta_face_rows(w, out, i0, i1):
-    nt = w.shape[2]
-    for i in range(i0, i1):
-        for j in range(w.shape[1]):
-            out[i, j, 0] = 0.5 * (w[i, j, 0] + w[i, j, nt - 1])
-            for k in range(1, nt):
-                out[i, j, k] = 0.5 * (w[i, j, k] + w[i, j, k - 1])
+def _expand(out, i, j, ch, comp, i_a, j_a, i_b, j_b, half, basis):
+    """``out[i, j, :] = sum_c v_c basis[c, :]``, ``v_c = (ch[c, comp, i_a, j_a] + ch[c, comp, i_b, j_b]) / 2`` if
+    ``half`` else ``ch[c, comp, i_a, j_a]``, summed in channel order."""
+    nc, nt = basis.shape
+    for c in range(nc):
+        v = 0.5 * (ch[c, comp, i_a, j_a] + ch[c, comp, i_b, j_b]) if half else ch[c, comp, i_a, j_a]
+        if c == 0:
+            for k in range(nt):
+                out[i, j, k] = v * basis[c, k]
+        else:
+            for k in range(nt):
+                out[i, j, k] += v * basis[c, k]
 
 
-def theta_face_average(w) -> np.ndarray:
-    """(nx, ny, nt) cell values -> the low theta faces ``(w_k + w_(k-1))/2`` (periodic in theta), the bits of
-    ``0.5 * (w + np.roll(w, 1, axis=2))``, compiled and threaded."""
-    w = np.ascontiguousarray(w, dtype=float)
-    out = np.empty_like(w)
-    run_chunks(w.shape[0], lambda lo, hi: _theta_face_rows(w, out, lo, hi))
-    return out
+@jit
+def _resolved_rows(ch, basis, bt, px, py, bx, by, bw, i0, i1):
+    """x rows i0 <= i < i1 of :func:`resolved_pair_faces` (and the last x face with the last row)."""
+    nx, ny = ch.shape[2], ch.shape[3]
+    for i in range(i0, i1 + (1 if i1 == nx else 0)):
+        for j in range(ny):  # x faces: face i between cells i - 1 and i
+            if 0 < i < nx:
+                _expand(bx, i, j, ch, 0, i, j, i - 1, j, True, basis)
+            elif px:
+                _expand(bx, i, j, ch, 0, 0, j, nx - 1, j, True, basis)
+            else:
+                _expand(bx, i, j, ch, 0, min(i, nx - 1), j, 0, 0, False, basis)
+        if i == nx:
+            break
+        for j in range(ny + 1):  # y faces
+            if 0 < j < ny:
+                _expand(by, i, j, ch, 1, i, j, i, j - 1, True, basis)
+            elif py:
+                _expand(by, i, j, ch, 1, i, 0, i, ny - 1, True, basis)
+            else:
+                _expand(by, i, j, ch, 1, i, min(j, ny - 1), 0, 0, False, basis)
+        for j in range(ny):  # low theta faces: the basis averaged over the two theta cells
+            _expand(bw, i, j, ch, 2, i, j, 0, 0, False, bt)
+
+
+def resolved_pair_faces(ch, basis, periodic):
+    """Face fields of an orientation-resolved closure from its angular channels: ``ch`` (n_c, 3, nx, ny) the
+    channels of (U_x, U_y, W_z) at cell centres (:meth:`closures.pair.MonolayerPair.channel_velocities`
+    reshaped),
+    ``basis`` (n_c, nt) the channel functions at the theta cells, ``periodic = (px, py)``. Returns ``bx`` (nx+1,
+    ny, nt), ``by`` (nx, ny+1, nt), ``bw`` (nx, ny, nt) at the low theta faces: the face averages of
+    ``U(R, theta) = sum_c ch_c(R) basis_c(theta)``, computed by averaging the channels (or the basis, for theta)
+    first, which is the same linear map, then expanding straight into the face arrays: no cell-centred (3, nx,
+    ny, nt) intermediate (the fields agree with expanding first to round-off). Compiled, x rows shared by numba's
+    threads."""
+    ch = np.ascontiguousarray(ch, dtype=float)
+    basis = np.ascontiguousarray(basis, dtype=float)
+    if ch.ndim != 4 or ch.shape[1] != 3 or basis.ndim != 2 or basis.shape[0] != ch.shape[0]:
+        raise ValueError(f"ch must be (n_c, 3, nx, ny) and basis (n_c, nt), got {ch.shape} and {basis.shape}")
+    _, _, nx, ny = ch.shape
+    nt = basis.shape[1]
+    bt = 0.5 * (basis + np.roll(basis, 1, axis=1))
+    bx, by, bw = np.empty((nx + 1, ny, nt)), np.empty((nx, ny + 1, nt)), np.empty((nx, ny, nt))
+    px, py = bool(periodic[0]), bool(periodic[1])
+    run_chunks(nx, lambda lo, hi: _resolved_rows(ch, basis, bt, px, py, bx, by, bw, lo, hi))
+    return bx, by, bw
 
 
 def compress_theta_velocity(ut: np.ndarray) -> np.ndarray:

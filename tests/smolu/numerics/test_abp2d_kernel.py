@@ -156,7 +156,7 @@ def test_bad_input():
 @pytest.mark.parametrize("shape", [(7, 5), (7, 5, 6), (2, 3, 1)])
 def test_face_averages_are_the_bits_of_numpy(shape, periodic, rng):
     """The compiled face averages of the pair fields equal the numpy form bit for bit (x and y faces of 2D and
-    3D fields, walls and periodic wraps, and the theta faces of an orientation-resolved angular velocity)."""
+    3D fields, walls and periodic wraps)."""
     from smolu.models.abp2d import _to_faces
 
     f = rng.normal(size=shape)
@@ -164,11 +164,32 @@ def test_face_averages_are_the_bits_of_numpy(shape, periodic, rng):
         got, ref = K.face_average(f, axis, periodic), _to_faces(f, axis, periodic)
         assert got.shape == ref.shape and got.flags.c_contiguous
         assert np.array_equal(got.view(np.int64), ref.view(np.int64))
-    if len(shape) == 3:
-        ref = 0.5 * (f + np.roll(f, 1, axis=2))
-        assert np.array_equal(K.theta_face_average(f).view(np.int64), ref.view(np.int64))
     with pytest.raises(ValueError, match="axis 0 or 1"):
         K.face_average(f, 2, periodic)
+
+
+@pytest.mark.parametrize("periodic", PERIODIC)
+def test_resolved_pair_faces_equal_expanding_first(periodic, rng):
+    """Face fields of an orientation-resolved closure from its channels equal expanding U(R, theta) = sum_c
+    ch_c(R) basis_c(theta) at the cells first and then averaging to the faces (to round-off: the same linear
+    map in another order), for walls and periodic wraps; bad shapes are refused."""
+    from smolu.models.abp2d import _to_faces
+
+    nc, nx, ny, nt = 5, 7, 6, 12
+    th = (np.arange(nt) + 0.5) * 2 * np.pi / nt
+    basis = np.array([np.ones(nt), np.cos(th), np.sin(th), np.cos(2 * th), np.sin(2 * th)])
+    ch = rng.normal(size=(nc, 3, nx, ny))
+    cells = np.einsum("caij,ck->aijk", ch, basis)
+    ref = (_to_faces(cells[0], 0, periodic[0]), _to_faces(cells[1], 1, periodic[1]),
+           0.5 * (cells[2] + np.roll(cells[2], 1, axis=2)))
+    got = K.resolved_pair_faces(ch, basis, periodic)
+    for g, r in zip(got, ref):
+        assert g.shape == r.shape
+        np.testing.assert_allclose(g, r, rtol=0, atol=1e-14 * np.abs(r).max())
+    with pytest.raises(ValueError, match="n_c, 3, nx, ny"):
+        K.resolved_pair_faces(ch[:, :2], basis, periodic)
+    with pytest.raises(ValueError, match="n_c, 3, nx, ny"):
+        K.resolved_pair_faces(ch, basis[:3], periodic)
 
 
 def test_pypde_field_data_is_read_in_place(rng):
