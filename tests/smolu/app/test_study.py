@@ -404,10 +404,13 @@ class Soft(registry.Closure):
 '''
 
 
-def test_a_users_closure_from_a_study_file(tmp_path):
+def test_a_users_closure_from_a_study_file(tmp_path, monkeypatch):
     """closure.plugin loads and registers a user's Closure subclass; the confined dipoles use it in their pair term
     (a different density from the mean field's); bad plugins, unknown names and models without a continuum pair
     term are refused naming the key."""
+    from closures import registry
+
+    monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))  # the plugin's closure leaves with the test
     plugin = tmp_path / "my_closures.py"
     plugin.write_text(PLUGIN)
     text = (pathlib.Path(__file__).parents[3] / "examples" / "studies" / "dipoles3d_confined.toml").read_text()
