@@ -328,7 +328,18 @@ def _z_lines(fz, val, col, ptr, w, ra, o, nz, n):
     for r in range(n):
         for k in range(nz + one):
             fz[r, k] = 0.0
-        for q in range(ptr[r], ptr[r + 1]):
+        q, q1 = ptr[r], ptr[r + 1]
+        while q + 2 <= q1:  # two terms per pass: the sums of one term after the other, in the same order
+            s0, s1 = ra + col[q], ra + col[q + 1]
+            fz[r, 0] = (((fz[r, 0] + val[0, q, 0] * w[s0, o + nz - one]) + val[1, q, 0] * w[s0, o])
+                        + val[0, q + 1, 0] * w[s1, o + nz - one]) + val[1, q + 1, 0] * w[s1, o]
+            for k in range(one, nz):
+                fz[r, k] = (((fz[r, k] + val[0, q, k] * w[s0, o + k - one]) + val[1, q, k] * w[s0, o + k])
+                            + val[0, q + 1, k] * w[s1, o + k - one]) + val[1, q + 1, k] * w[s1, o + k]
+            fz[r, nz] = (((fz[r, nz] + val[0, q, nz] * w[s0, o + nz - one]) + val[1, q, nz] * w[s0, o])
+                         + val[0, q + 1, nz] * w[s1, o + nz - one]) + val[1, q + 1, nz] * w[s1, o]
+            q += 2
+        if q < q1:
             s0 = ra + col[q]
             fz[r, 0] = (fz[r, 0] + val[0, q, 0] * w[s0, o + nz - one]) + val[1, q, 0] * w[s0, o]
             for k in range(one, nz):
