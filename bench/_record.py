@@ -59,8 +59,8 @@ def interleaved(fns: dict, repeats: int = 10, warmup: int = 1, block: int = 1) -
     """Timings of several callables taken alternately (A B C A B C ..., or with ``block`` = 2 A A B B C C ...),
     so a change of machine load hits all of them alike: ``{name: [seconds, ...]}`` (``repeats * block`` each).
     Use ``block`` > 1 where the callables run on different thread pools: numba's OpenMP workers keep spinning
-    for a while after a ``prange`` loop, and a kernel on other threads started right then runs slower (1.3x
-    measured), an artefact of the timing loop; the later calls of a block are not hit."""
+    for a while after a ``prange`` loop, and a kernel on other threads started right then runs slower (by up to
+    1.3x, measured), an artefact of the timing loop; the later calls of a block are not hit."""
     for fn in fns.values():
         for _ in range(warmup):
             fn()

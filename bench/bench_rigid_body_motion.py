@@ -90,8 +90,9 @@ def input_floor_flops(terms) -> int:
 # ----------------------------------------------------------------------------------------------- floors
 # The floors run on the kernel's own threads (particles._threads.run_chunks over serial nogil loops, the same
 # receiver chunks as rigid_body_kernel): as OpenMP prange loops they left numba's OpenMP workers spinning into
-# the next call of the kernel, which then ran 1.3x slower right after a floor than alone (forces at N = 4000:
-# 1.43 against 1.10 ns/pair, load 0.7), an artefact of mixing two thread pools in one timing loop.
+# the next call of the kernel, which then ran 1.01-1.3x slower right after a floor than alone (forces at
+# N = 4000, six runs at load 0.7: 1.43-1.72 against 1.10-1.61 ns/pair), an artefact of mixing two thread pools
+# in one timing loop.
 @numba.njit(fastmath=SAFE_FASTMATH, cache=True, nogil=True)
 def _floor_minimal_rows(i0, i1, x, y, z, f, out):
     """One sqrt and one division per pair, the fewest flops accumulating a 3-vector (receivers i0..i1)."""
