@@ -55,18 +55,21 @@ def summary(ts) -> dict:
     return {"min": min(ts), "median": statistics.median(ts), "n": len(ts)}
 
 
-def interleaved(fns: dict, repeats: int = 10, warmup: int = 1, block: int = 1) -> dict:
+def interleaved(fns: dict, repeats: int = 10, warmup: int = 1, block: int = 1, settle: float = 0.0) -> dict:
     """Timings of several callables taken alternately (A B C A B C ..., or with ``block`` = 2 A A B B C C ...),
     so a change of machine load hits all of them alike: ``{name: [seconds, ...]}`` (``repeats * block`` each).
-    Use ``block`` > 1 where the callables run on different thread pools: numba's OpenMP workers keep spinning
-    for a while after a ``prange`` loop, and a kernel on other threads started right then runs slower (by up to
-    1.3x, measured), an artefact of the timing loop; the later calls of a block are not hit."""
+    Where the callables run on different thread pools, use ``settle`` (seconds of sleep before each block) and
+    ``block`` > 1: numba's OpenMP workers keep spinning for milliseconds after a ``prange`` loop, and a kernel on
+    other threads started then runs slower (by up to 1.5x, measured), an artefact of the timing loop; after the
+    sleep they are asleep, and the second call of a block finds its own threads warm."""
     for fn in fns.values():
         for _ in range(warmup):
             fn()
     out = {k: [] for k in fns}
     for _ in range(repeats):
         for k, fn in fns.items():
+            if settle > 0:
+                time.sleep(settle)
             for _ in range(block):
                 t0 = time.perf_counter()
                 fn()

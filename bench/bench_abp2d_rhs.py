@@ -1,9 +1,10 @@
 """Benchmark: right-hand side of the 2D ABP Smoluchowski equation (smolu.models.abp2d) at 64^3 and
 128 x 128 x 64 cells (ABP in a harmonic trap, upwind finite volumes, no-flux walls in x and y).
 
-Printed for every size, all timed alternately in one run, two consecutive calls each (``_record.interleaved``,
-``block=2``: ours runs on Python threads, the others on OpenMP's, whose spinning workers slow the call right
-after theirs), min and median:
+Printed for every size, all timed alternately in one run, two consecutive calls each after 50 ms of sleep
+(``_record.interleaved``, ``block=2, settle=0.05``: ours runs on Python threads, the others on OpenMP's, whose
+workers spin for milliseconds after their loops and slowed ours by up to 1.5x right after them), min and
+median:
 
 * **ours**: ``ABP2D.make_evolution_rate(state, backend=None)(data, t)``, the fused kernel of
   :mod:`smolu.numerics._abp2d_kernel` (x planes shared by ``numba.get_num_threads()`` threads), ns per cell;
@@ -261,7 +262,7 @@ def main():
             raise AssertionError(f"the py-pde baseline disagrees with ours: {base_err:.3g}")
         ts = _record.interleaved({"ours": lambda: ours(c, 0.0), "before": lambda: before(c, 0.0),
                                   "pypde_baseline": lambda: base(c, 0.0)}, repeats=8, warmup=2,
-                                 block=2)  # ours on Python threads, the others on OpenMP's: see interleaved
+                                 block=2, settle=0.05)  # ours on Python threads, the others on OpenMP's
         s = {k: _record.summary(v) for k, v in ts.items()}
         floor = _record.dram_floor(2 * c.nbytes, bw)
         n = c.size
