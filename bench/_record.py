@@ -58,10 +58,11 @@ def summary(ts) -> dict:
 def interleaved(fns: dict, repeats: int = 10, warmup: int = 1, block: int = 1, settle: float = 0.0) -> dict:
     """Timings of several callables taken alternately (A B C A B C ..., or with ``block`` = 2 A A B B C C ...),
     so a change of machine load hits all of them alike: ``{name: [seconds, ...]}`` (``repeats * block`` each).
-    Where the callables run on different thread pools, use ``settle`` (seconds of sleep before each block) and
-    ``block`` > 1: numba's OpenMP workers keep spinning for milliseconds after a ``prange`` loop, and a kernel on
-    other threads started then runs slower (by up to 1.5x, measured), an artefact of the timing loop; after the
-    sleep they are asleep, and the second call of a block finds its own threads warm."""
+    Where the callables run on different thread pools, use ``settle`` (seconds of sleep before each block):
+    numba's OpenMP workers keep spinning for milliseconds after a ``prange`` loop, and a kernel on other threads
+    started then runs slower (by up to 1.5x, measured), an artefact of the timing loop. After the sleep they are
+    asleep; one unrecorded call then wakes the callable's own threads (and the clock of a core that slept), and
+    the ``block`` calls after it are recorded."""
     for fn in fns.values():
         for _ in range(warmup):
             fn()
@@ -70,6 +71,7 @@ def interleaved(fns: dict, repeats: int = 10, warmup: int = 1, block: int = 1, s
         for k, fn in fns.items():
             if settle > 0:
                 time.sleep(settle)
+                fn()
             for _ in range(block):
                 t0 = time.perf_counter()
                 fn()

@@ -1,10 +1,10 @@
 """Benchmark: right-hand side of the 2D ABP Smoluchowski equation (smolu.models.abp2d) at 64^3 and
 128 x 128 x 64 cells (ABP in a harmonic trap, upwind finite volumes, no-flux walls in x and y).
 
-Printed for every size, all timed alternately in one run, two consecutive calls each after 50 ms of sleep
-(``_record.interleaved``, ``block=2, settle=0.05``: ours runs on Python threads, the others on OpenMP's, whose
-workers spin for milliseconds after their loops and slowed ours by up to 1.5x right after them), min and
-median:
+Printed for every size, all timed alternately in one run: 50 ms of sleep, one unrecorded call, two recorded
+calls of each (``_record.interleaved``, ``block=2, settle=0.05``: ours runs on Python threads, the others on
+OpenMP's, whose workers spin for milliseconds after their loops and slowed ours by up to 1.5x right after
+them), min and median:
 
 * **ours**: ``ABP2D.make_evolution_rate(state, backend=None)(data, t)``, the fused kernel of
   :mod:`smolu.numerics._abp2d_kernel` (x planes shared by ``numba.get_num_threads()`` threads), ns per cell;
