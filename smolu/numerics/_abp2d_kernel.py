@@ -33,7 +33,8 @@ from numba import prange
 from particles._jit import jit
 from particles._threads import run_chunks
 
-__all__ = ["face_average", "resolved_pair_faces", "rate", "padded", "planes_for", "rate_kernel", "kernel_args", "check_state", "compress_theta_velocity"]
+__all__ = ["face_average", "resolved_pair_faces", "rate", "padded", "planes_for", "rate_kernel", "kernel_args",
+           "check_state", "compress_theta_velocity"]
 
 
 @jit
@@ -194,8 +195,7 @@ def padded(c: np.ndarray):
         for s in b.strides:
             off.append(rest // s)
             rest -= off[-1] * s
-        if (start >= 0 and rest == 0 and sum(o * s for o, s in zip(off, b.strides)) == start
-                and all(o + n <= m for o, n, m in zip(off, c.shape, b.shape))):
+        if start >= 0 and rest == 0 and all(o + n <= m for o, n, m in zip(off, c.shape, b.shape)):
             return b, tuple(off)
     return np.ascontiguousarray(c), zero
 
